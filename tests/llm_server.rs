@@ -74,12 +74,7 @@ fn generator(settings: &LlmSettings, per_reply: usize) -> OpenAiGenerator {
 fn request(candidates: usize) -> GenerateRequest {
     GenerateRequest {
         plan: Plan {
-            segments: vec![Segment {
-                text: "he jumps in place".into(),
-                action: "jump".into(),
-                frames: 32,
-                flag: None,
-            }],
+            segments: vec![Segment::new("he jumps in place", "jump", 32)],
             cot: String::new(),
         },
         segment: 0,

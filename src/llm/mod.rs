@@ -16,7 +16,10 @@ pub mod prompt;
 pub mod remote;
 
 pub use crate::tokens::Demonstration;
-pub use plan::{GenerateRequest, Generator, LlmError, Plan, Planner, Proposals, Segment};
+pub use plan::{
+    GenerateRequest, Generator, LlmError, Plan, Planner, Posture, Prop, PropKind, Proposals,
+    Segment, SegmentDetail, Side,
+};
 
 /// Which backend answers the planner and generator calls.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]

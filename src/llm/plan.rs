@@ -15,6 +15,90 @@ pub struct Segment {
     /// Why this segment deserves a look (a verb mapped to its nearest action,
     /// a fallback); `None` when the plan is as asked.
     pub flag: Option<String>,
+    /// Side, count, body state, props and provenance.
+    #[serde(flatten)]
+    pub detail: SegmentDetail,
+}
+
+impl Segment {
+    /// A segment with nothing but its words, action and length.
+    pub fn new(text: impl Into<String>, action: impl Into<String>, frames: usize) -> Segment {
+        Segment {
+            text: text.into(),
+            action: action.into(),
+            frames,
+            flag: None,
+            detail: SegmentDetail::default(),
+        }
+    }
+}
+
+/// How the body is held at a segment's start or end.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Posture {
+    #[default]
+    Standing,
+    Sitting,
+    Kneeling,
+    Crouching,
+    Lying,
+}
+
+/// The limb side a one-sided action uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// What a prop is, for the physics world and the exports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PropKind {
+    /// A chair or bench seat.
+    Seat,
+    /// A box or step to stand on.
+    Box,
+    /// A wall to lean on.
+    Wall,
+}
+
+/// A static object a segment needs, in world metres (Y-up).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prop {
+    pub kind: PropKind,
+    /// Centre of the prop's box.
+    pub position: [f32; 3],
+    /// Full extent of the prop's box.
+    pub size: [f32; 3],
+}
+
+/// What a segment knows beyond its words: filled by the planner, the plan
+/// repair, and the engine. Every field defaults, so older sessions load.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SegmentDetail {
+    /// The side asked for, for one-sided actions.
+    pub side: Option<Side>,
+    /// Repetitions asked for ("twice", "three times").
+    pub count: Option<u32>,
+    /// Duration asked for, in seconds ("for 3 seconds").
+    pub seconds: Option<f32>,
+    /// Posture the segment starts from and ends in.
+    pub start_posture: Posture,
+    pub end_posture: Posture,
+    /// Inserted by the plan repair as a transition, not asked for.
+    pub inserted: bool,
+    /// Approximations and repairs a person should see.
+    pub warnings: Vec<String>,
+    /// A static object the segment needs.
+    pub prop: Option<Prop>,
+    /// The library the segment's action came from.
+    pub library: Option<String>,
+    /// Names of the clips its demonstrations were drawn from.
+    pub demo_clips: Vec<String>,
 }
 
 /// The planner's answer: the segments in time order and its reasoning.

@@ -79,10 +79,8 @@ impl OpenAiPlanner {
         };
         let frames = planner::segment_frames(found.frames, &planner::extent(&text));
         Some(Segment {
-            text,
-            action: found.name,
-            frames,
             flag,
+            ..Segment::new(text, found.name, frames)
         })
     }
 }

@@ -14,7 +14,7 @@ use super::handle::{COMMAND_CAPACITY, EVENT_CAPACITY, EngineHandle};
 use super::parts::Parts;
 use super::session;
 use super::types::{Command, Event, SegmentState, Session};
-use crate::llm::{GenerateRequest, Plan, Segment};
+use crate::llm::{GenerateRequest, Plan};
 use crate::motion::Motion;
 use crate::physics::{SimState, r_phy, roll_candidates, token_rewards};
 use crate::tokens::{DecodeState, FRAMES_PER_TOKEN, Token};
@@ -472,23 +472,11 @@ fn replay(
 /// The engine's segments as the planner's plan (what the generator reads).
 fn plan_of(session: &Session) -> Plan {
     Plan {
-        segments: session
-            .segments
-            .iter()
-            .map(|s| Segment {
-                text: s.text.clone(),
-                action: s.action.clone(),
-                frames: s.frames,
-                flag: s.plan_flag.clone(),
-            })
-            .collect(),
+        segments: session.segments.iter().map(SegmentState::as_plan).collect(),
         cot: session.cot.clone(),
     }
 }
 
 fn segment_states(plan: &Plan) -> Vec<SegmentState> {
-    plan.segments
-        .iter()
-        .map(|s| SegmentState::planned(&s.text, &s.action, s.frames, s.flag.clone()))
-        .collect()
+    plan.segments.iter().map(SegmentState::from_plan).collect()
 }

@@ -1,6 +1,7 @@
 //! The data the engine and its faces (TUI, CLI) exchange.
 
 use super::MpgSettings;
+use crate::llm::{Segment, SegmentDetail};
 use crate::tokens::Token;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +64,9 @@ pub struct SegmentState {
     /// Times this segment was rejected or edited (varies its sampling seed).
     pub revision: u32,
     pub steps: Vec<StepRecord>,
+    /// Side, count, body state, props and provenance, as planned.
+    #[serde(flatten)]
+    pub detail: SegmentDetail,
 }
 
 impl SegmentState {
@@ -76,6 +80,31 @@ impl SegmentState {
             flagged: false,
             revision: 0,
             steps: Vec::new(),
+            detail: SegmentDetail::default(),
+        }
+    }
+
+    /// The planner's segment, not started.
+    pub fn from_plan(segment: &Segment) -> Self {
+        SegmentState {
+            detail: segment.detail.clone(),
+            ..SegmentState::planned(
+                &segment.text,
+                &segment.action,
+                segment.frames,
+                segment.flag.clone(),
+            )
+        }
+    }
+
+    /// The segment as the planner's plan holds it (what the generator reads).
+    pub fn as_plan(&self) -> Segment {
+        Segment {
+            text: self.text.clone(),
+            action: self.action.clone(),
+            frames: self.frames,
+            flag: self.plan_flag.clone(),
+            detail: self.detail.clone(),
         }
     }
 

@@ -16,7 +16,10 @@
 //!   consecutive frames, per 1/30 s (so clips at 120 fps measure like 30 fps).
 //!   A foot joint is in contact when it is within `CONTACT_M` of its sole height.
 //!
-//! Phys-Err is their sum.
+//! Phys-Err is their sum. Beside them, the **skate ratio** (GMD, OmniControl):
+//! the share of frame pairs in which a foot joint within `SKATE_RATIO_HEIGHT_M`
+//! of its sole level travels more than `SKATE_RATIO_STEP_M` over the floor per
+//! 1/30 s.
 
 use crate::motion::{FOOT_JOINTS, JOINTS, JointPositions, Skeleton};
 use serde::{Deserialize, Serialize};
@@ -27,6 +30,10 @@ pub const TOLERANCE_M: f32 = 0.005;
 pub const CONTACT_M: f32 = 0.025;
 /// Downward pelvis acceleration within this of g counts as free fall, m/s^2.
 pub const FREE_FALL_SLACK: f32 = 3.0;
+/// A foot joint this close to its sole level counts for the skate ratio.
+pub const SKATE_RATIO_HEIGHT_M: f32 = 0.05;
+/// Horizontal travel per 1/30 s above which such a foot skates.
+pub const SKATE_RATIO_STEP_M: f32 = 0.025;
 const GRAVITY: f32 = 9.81;
 
 /// PhysDiff's kinematic metrics, millimetres.
@@ -108,6 +115,26 @@ pub fn kinematic_metrics(frames: &[JointPositions], fps: f32) -> KinematicMetric
     }
 }
 
+/// The skate ratio of joint positions sampled at `fps`, in [0, 1].
+pub fn skate_ratio(frames: &[JointPositions], fps: f32) -> f32 {
+    if frames.len() < 2 || !fps.is_finite() || fps <= 0.0 {
+        return 0.0;
+    }
+    let soles = sole_heights();
+    let per_30fps = fps / 30.0;
+    let skating = frames
+        .windows(2)
+        .filter(|w| {
+            FOOT_JOINTS.iter().any(|&j| {
+                let low = (w[0][j].y - soles[j]).max(w[1][j].y - soles[j]);
+                let d = w[1][j] - w[0][j];
+                low < SKATE_RATIO_HEIGHT_M && d.x.hypot(d.z) * per_30fps > SKATE_RATIO_STEP_M
+            })
+        })
+        .count();
+    skating as f32 / (frames.len() - 1) as f32
+}
+
 /// Whether the pelvis accelerates downward at about g around frame `i`.
 fn in_free_fall(frames: &[JointPositions], i: usize, fps: f32) -> bool {
     if i == 0 || i + 1 >= frames.len() {
@@ -149,6 +176,24 @@ mod tests {
         let slide = shifted(&m, |i| Vec3::new(0.0, 0.0, i as f32 / 30.0));
         let s = kinematic_metrics(&slide.joints(), 30.0);
         assert!((s.skate - (1000.0 / 30.0 - 5.0)).abs() < 0.5, "{s:?}");
+    }
+
+    #[test]
+    fn skate_ratio_counts_frames_where_a_low_foot_slides() {
+        let m = Motion::standing(61);
+        assert_eq!(skate_ratio(&m.joints(), 30.0), 0.0);
+        // Sliding 3 cm a frame for the first half, standing still after.
+        let half = shifted(&m, |i| Vec3::new(0.03 * i.min(30) as f32, 0.0, 0.0));
+        assert!((skate_ratio(&half.joints(), 30.0) - 0.5).abs() < 1e-6);
+        // The same slide 10 cm up is flying, not skating.
+        let high = shifted(&half, |_| Vec3::new(0.0, 0.1, 0.0));
+        assert_eq!(skate_ratio(&high.joints(), 30.0), 0.0);
+        // 2 cm a frame is under the threshold; at 120 fps 3 cm per 1/30 s is over.
+        let slow = shifted(&m, |i| Vec3::new(0.02 * i as f32, 0.0, 0.0));
+        assert_eq!(skate_ratio(&slow.joints(), 30.0), 0.0);
+        let fine = Motion::standing(121);
+        let fine = shifted(&fine, |i| Vec3::new(0.03 * i as f32 / 4.0, 0.0, 0.0));
+        assert!((skate_ratio(&fine.joints(), 120.0) - 1.0).abs() < 1e-6);
     }
 
     #[test]

@@ -14,7 +14,7 @@ pub mod metrics;
 mod reward;
 mod sim;
 
-pub use metrics::{KinematicMetrics, kinematic_metrics};
+pub use metrics::{KinematicMetrics, kinematic_metrics, skate_ratio};
 pub use reward::{r_phy, token_rewards};
 pub use sim::{Rollout, RolloutRejected, SimState, Simulator, roll_candidates};
 

@@ -210,12 +210,7 @@ pub(crate) mod tests {
     use crate::llm::{Demonstration, Plan, Segment};
 
     pub(crate) fn request() -> GenerateRequest {
-        let segment = |action: &str| Segment {
-            text: format!("he {action}s"),
-            action: action.to_string(),
-            frames: 64,
-            flag: None,
-        };
+        let segment = |action: &str| Segment::new(format!("he {action}s"), action, 64);
         GenerateRequest {
             plan: Plan {
                 segments: vec![segment("walk"), segment("jump")],

@@ -146,12 +146,11 @@ impl OfflinePlanner {
         if let (true, Some(side)) = (found.sided, extent.side) {
             text.push_str(&format!(" ({side})"));
         }
-        Some(Segment {
+        Some(Segment::new(
             text,
-            frames: segment_frames(found.frames, &extent),
-            action: found.name,
-            flag: None,
-        })
+            found.name,
+            segment_frames(found.frames, &extent),
+        ))
     }
 
     /// The plan for a text, without any model.
