@@ -1,0 +1,446 @@
+//! A step's work: propose, roll, score, select, and commit the choice.
+
+use super::select::{Rule, Selection, clamp_r_phy, clamp_r_sem, select, top_k};
+use super::{
+    CandidateRequest, Choice, Effect, Machine, Phase, Planned, Proposed, RollOutcome, StepWork,
+};
+use crate::mpg::types::{Candidate, Event, SegmentState, SegmentStatus, StepRecord};
+use crate::rng::Rng;
+use crate::tokens::Token;
+
+impl Machine {
+    pub(super) fn start(&mut self, out: &mut Vec<Effect>) {
+        if self.phase != Phase::Idle {
+            return;
+        }
+        let text = self.session.prompt.trim().to_string();
+        if text.is_empty() {
+            self.fail(
+                "the prompt is empty: describe the motion, e.g. \"he walks forward, then jumps\""
+                    .into(),
+                out,
+            );
+            return;
+        }
+        let ticket = self.ticket();
+        self.phase = Phase::Planning(ticket);
+        out.push(Effect::RequestPlan { ticket, text });
+    }
+
+    pub(super) fn resume(&mut self, out: &mut Vec<Effect>) {
+        if self.phase != Phase::Idle {
+            return;
+        }
+        if self.session.segments.is_empty() {
+            self.start(out);
+            return;
+        }
+        Self::emit(out, self.plan_event());
+        let steps: Vec<Vec<Token>> = self
+            .session
+            .segments
+            .iter()
+            .flat_map(|s| s.steps.iter().map(|r| r.tokens.clone()))
+            .collect();
+        if steps.is_empty() {
+            self.start_step(out);
+        } else {
+            let ticket = self.ticket();
+            self.phase = Phase::Restoring(ticket);
+            out.push(Effect::Restore { ticket, steps });
+        }
+    }
+
+    pub(super) fn on_planned(&mut self, result: Result<Planned, String>, out: &mut Vec<Effect>) {
+        match result {
+            Err(e) => self.fail(format!("the planner failed: {e}"), out),
+            Ok(plan) if plan.segments.is_empty() => self.fail(
+                format!("the planner found no action in \"{}\": use verbs of the action set (walk, jump, wave, ...)", self.session.prompt.trim()),
+                out,
+            ),
+            Ok(plan) => {
+                self.session.cot = plan.cot;
+                self.session.segments = plan.segments;
+                Self::emit(out, self.plan_event());
+                self.save(out);
+                self.start_step(out);
+            }
+        }
+    }
+
+    pub(super) fn start_step(&mut self, out: &mut Vec<Effect>) {
+        self.work = None;
+        if self.paused {
+            self.phase = Phase::Held;
+            return;
+        }
+        let Some(segment) = self.current_segment() else {
+            self.phase = Phase::Finished;
+            self.session.finished = true;
+            self.save(out);
+            Self::emit(
+                out,
+                Event::Finished {
+                    summary: self.session.summary(),
+                    session: Box::new(self.session.clone()),
+                },
+            );
+            return;
+        };
+        self.session.finished = false;
+        let state = &mut self.session.segments[segment];
+        if state.status == SegmentStatus::Pending {
+            state.status = SegmentStatus::Running;
+        }
+        let step = state.steps.len();
+        self.work = Some(StepWork {
+            segment,
+            step,
+            attempt: 0,
+            draws: 0,
+            roll: 0,
+            candidates: Vec::new(),
+            fell: Vec::new(),
+            top: Vec::new(),
+            best: None,
+            fallback: None,
+        });
+        Self::emit(out, Event::StepStarted { segment, step });
+        self.request_candidates(out);
+    }
+
+    pub(super) fn horizon(&self, segment: usize) -> usize {
+        let s = &self.session.segments[segment];
+        let left = s.tokens_needed().saturating_sub(s.token_count()).max(1);
+        self.session.settings.horizon.max(1).min(left)
+    }
+
+    pub(super) fn request_candidates(&mut self, out: &mut Vec<Effect>) {
+        let Some(work) = self.work.as_mut() else {
+            return;
+        };
+        let (segment, step, draws) = (work.segment, work.step, work.draws);
+        work.draws += 1;
+        let settings = &self.session.settings;
+        let state = &self.session.segments[segment];
+        // One stream per (segment, revision, step, draw): reproducible on
+        // resume, different after a reject or a re-trigger.
+        let stream = ((segment as u64) << 40)
+            ^ ((state.revision as u64) << 32)
+            ^ ((step as u64) << 16)
+            ^ draws;
+        let request = CandidateRequest {
+            segment,
+            step,
+            prefix: self.session.segments[..segment]
+                .iter()
+                .flat_map(SegmentState::tokens)
+                .collect(),
+            segment_tokens: state.tokens(),
+            candidates: settings.effective_candidates(),
+            horizon: self.horizon(segment),
+            temperature: settings.temperature,
+            top_p: settings.top_p,
+            seed: Rng::fork(settings.seed, stream).next_u64(),
+        };
+        let ticket = self.ticket();
+        self.phase = Phase::Proposing(ticket);
+        out.push(Effect::RequestCandidates { ticket, request });
+    }
+
+    pub(super) fn on_proposed(&mut self, result: Result<Proposed, String>, out: &mut Vec<Effect>) {
+        let Some(segment) = self.work.as_ref().map(|w| w.segment) else {
+            return;
+        };
+        let proposed = match result {
+            Ok(p) => p,
+            Err(e) => {
+                self.fail(
+                    format!("segment {}: the generator failed: {e}", segment + 1),
+                    out,
+                );
+                return;
+            }
+        };
+        for w in proposed.warnings {
+            Self::emit(out, Event::Warning(w));
+        }
+        let horizon = self.horizon(segment);
+        let wanted = self.session.settings.effective_candidates();
+        let candidates: Vec<Vec<Token>> = proposed
+            .candidates
+            .into_iter()
+            .map(|mut c| {
+                c.truncate(horizon);
+                c
+            })
+            .filter(|c| !c.is_empty())
+            .take(wanted)
+            .collect();
+        if candidates.is_empty() {
+            self.retrigger_or_fail("the generator proposed no usable candidate".into(), out);
+            return;
+        }
+        let ticket = self.ticket();
+        let prefix_len = self.prefix_len(segment) + self.session.segments[segment].token_count();
+        if let Some(work) = self.work.as_mut() {
+            work.roll = ticket;
+            work.candidates = candidates
+                .iter()
+                .map(|tokens| Candidate {
+                    tokens: tokens.clone(),
+                    r_phy: 0.0,
+                    r_sem: 0.0,
+                    r_total: 0.0,
+                    in_top_k: false,
+                    rejected: None,
+                })
+                .collect();
+        }
+        self.phase = Phase::Rolling(ticket);
+        out.push(Effect::RollCandidates {
+            ticket,
+            prefix_len,
+            candidates,
+        });
+    }
+
+    /// The rule's knobs from the session's settings.
+    fn rule(&self) -> Rule {
+        let settings = &self.session.settings;
+        Rule {
+            top_k: if settings.open_loop {
+                usize::MAX
+            } else {
+                settings.top_k
+            },
+            beta: settings.beta,
+            epsilon: (!settings.open_loop).then_some(settings.epsilon),
+        }
+    }
+
+    pub(super) fn on_rolled(
+        &mut self,
+        results: Vec<Result<RollOutcome, String>>,
+        out: &mut Vec<Effect>,
+    ) {
+        let rule = self.rule();
+        let Some(work) = self.work.as_mut() else {
+            return;
+        };
+        if results.len() != work.candidates.len() {
+            let message = format!(
+                "{} rollouts came back for {} candidates",
+                results.len(),
+                work.candidates.len()
+            );
+            self.fail(message, out);
+            return;
+        }
+        work.fell = vec![false; results.len()];
+        for (i, result) in results.into_iter().enumerate() {
+            let c = &mut work.candidates[i];
+            match result.map(|o| (clamp_r_phy(o.r_phy), o.fell)) {
+                Ok((Some(r_phy), fell)) => {
+                    c.r_phy = r_phy;
+                    c.r_total = r_phy;
+                    work.fell[i] = fell;
+                }
+                Ok((None, _)) => c.rejected = Some("non-finite physical reward".into()),
+                Err(reason) => c.rejected = Some(reason),
+            }
+        }
+        let top = top_k(&work.candidates, rule.top_k);
+        for &i in &top {
+            work.candidates[i].in_top_k = true;
+        }
+        let (segment, step, roll) = (work.segment, work.step, work.roll);
+        for (index, c) in work.candidates.iter().enumerate() {
+            if !c.in_top_k {
+                Self::emit(
+                    out,
+                    Event::CandidateScored {
+                        segment,
+                        step,
+                        index,
+                        candidate: c.clone(),
+                    },
+                );
+            }
+        }
+        if top.is_empty() {
+            if work.fallback.is_none() {
+                work.fallback = Some(Choice {
+                    candidate: work.candidates[0].clone(),
+                    roll,
+                    index: 0,
+                    fell: true,
+                });
+            }
+            self.retrigger_or_fail("every rollout was rejected".into(), out);
+            return;
+        }
+        work.top = top.clone();
+        let ticket = self.ticket();
+        self.phase = Phase::Scoring(ticket);
+        out.push(Effect::ScoreCandidates {
+            ticket,
+            roll,
+            text: self.session.segments[segment].text.clone(),
+            indices: top,
+        });
+    }
+
+    pub(super) fn on_scored(&mut self, r_sem: Vec<f32>, out: &mut Vec<Effect>) {
+        let rule = self.rule();
+        let Some(work) = self.work.as_mut() else {
+            return;
+        };
+        if r_sem.len() != work.top.len() {
+            let message = format!(
+                "{} semantic scores came back for {} candidates",
+                r_sem.len(),
+                work.top.len()
+            );
+            self.fail(message, out);
+            return;
+        }
+        let (segment, step) = (work.segment, work.step);
+        for (&i, &s) in work.top.iter().zip(&r_sem) {
+            let c = &mut work.candidates[i];
+            c.r_sem = clamp_r_sem(s);
+            c.r_total = c.r_phy + rule.beta * c.r_sem;
+            Self::emit(
+                out,
+                Event::CandidateScored {
+                    segment,
+                    step,
+                    index: i,
+                    candidate: c.clone(),
+                },
+            );
+        }
+        let Selection::Chosen {
+            index,
+            below_epsilon,
+            ..
+        } = select(&rule, &work.candidates)
+        else {
+            return;
+        };
+        let choice = Choice {
+            candidate: work.candidates[index].clone(),
+            roll: work.roll,
+            index,
+            fell: work.fell[index],
+        };
+        if work
+            .best
+            .as_ref()
+            .is_none_or(|b| choice.candidate.r_total > b.candidate.r_total)
+        {
+            work.best = Some(choice.clone());
+        }
+        if below_epsilon {
+            let reason = format!(
+                "R_sem {:.3} is below epsilon {:.3}",
+                choice.candidate.r_sem, self.session.settings.epsilon
+            );
+            self.retrigger_or_fail(reason, out);
+        } else {
+            self.commit(choice, false, out);
+        }
+    }
+
+    /// Re-trigger the step, or once the re-triggers are spent keep the best
+    /// choice seen (flagging the segment), or fail when there is none.
+    pub(super) fn retrigger_or_fail(&mut self, reason: String, out: &mut Vec<Effect>) {
+        let limit = self.session.settings.max_retriggers;
+        let Some(work) = self.work.as_mut() else {
+            return;
+        };
+        if work.attempt < limit {
+            work.attempt += 1;
+            Self::emit(
+                out,
+                Event::Retriggered {
+                    segment: work.segment,
+                    step: work.step,
+                    attempt: work.attempt,
+                    reason,
+                },
+            );
+            self.request_candidates(out);
+        } else if let Some(best) = work.best.clone() {
+            let flag = format!(
+                "segment {} step {}: kept the best of {} attempts ({reason})",
+                work.segment + 1,
+                work.step + 1,
+                work.attempt + 1
+            );
+            Self::emit(out, Event::Warning(flag));
+            self.commit(best, true, out);
+        } else if let Some(fallback) = work.fallback.clone() {
+            let flag = format!(
+                "segment {} step {}: the simulator rejected every candidate of {} attempts ({}); kept one unsimulated and stood the body in its end pose",
+                work.segment + 1,
+                work.step + 1,
+                work.attempt + 1,
+                fallback.candidate.rejected.as_deref().unwrap_or("rejected")
+            );
+            Self::emit(out, Event::Warning(flag));
+            self.commit(fallback, true, out);
+        } else {
+            let message = format!(
+                "segment {} step {}: {reason} after {} attempts",
+                work.segment + 1,
+                work.step + 1,
+                work.attempt + 1
+            );
+            self.fail(message, out);
+        }
+    }
+
+    pub(super) fn commit(&mut self, choice: Choice, flagged: bool, out: &mut Vec<Effect>) {
+        let Some(work) = self.work.take() else {
+            return;
+        };
+        let state = &mut self.session.segments[work.segment];
+        state.steps.push(StepRecord {
+            tokens: choice.candidate.tokens.clone(),
+            r_phy: choice.candidate.r_phy,
+            r_sem: choice.candidate.r_sem,
+            fell: choice.fell,
+            retriggers: work.attempt,
+        });
+        state.flagged |= flagged;
+        out.push(Effect::Commit {
+            roll: choice.roll,
+            index: choice.index,
+        });
+        Self::emit(
+            out,
+            Event::StepSelected {
+                segment: work.segment,
+                step: work.step,
+                chosen: choice.index,
+                tokens: choice.candidate.tokens,
+            },
+        );
+        if state.is_complete() {
+            if state.status != SegmentStatus::Accepted {
+                state.status = SegmentStatus::Done;
+            }
+            let flagged = state.flagged;
+            Self::emit(
+                out,
+                Event::SegmentDone {
+                    segment: work.segment,
+                    flagged,
+                },
+            );
+        }
+        self.save(out);
+        self.start_step(out);
+    }
+}
