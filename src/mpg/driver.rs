@@ -354,23 +354,13 @@ impl Driver {
         let Some(last) = self.snapshots.last() else {
             return;
         };
-        let tokens = last.tokens;
         let chosen = self
             .rolls
             .remove(&roll)
             .and_then(|mut r| (index < r.len()).then(|| r.swap_remove(index)));
         if let Some(r) = chosen {
-            // A candidate the simulator rejected leaves no end state: the
-            // body starts again at rest in the candidate's last pose.
-            let sim = match r.end {
-                Some(sim) => sim,
-                None => self.parts.state_at_end_of(&r.motion),
-            };
-            self.snapshots.push(Snapshot {
-                tokens: tokens + r.tokens.len(),
-                sim,
-                decode: r.decode,
-            });
+            let next = advance(&self.parts, last, r);
+            self.snapshots.push(next);
         }
         self.rolls.clear();
     }
@@ -440,8 +430,24 @@ fn decode_and_roll(
         .collect()
 }
 
-/// The snapshots after each accepted step, rebuilt by rolling them again
-/// (rollouts are deterministic, so this is the chain the session had).
+/// The snapshot after `at` once the step `r` (decoded from `at`) is kept.
+/// A step the simulator rejected leaves no end state: the body starts again
+/// at rest in the step's last pose, as it did when the step was chosen.
+fn advance(parts: &Parts, at: &Snapshot, r: Rolled) -> Snapshot {
+    let sim = match r.end {
+        Some(sim) => sim,
+        None => parts.state_at_end_of(&r.motion),
+    };
+    Snapshot {
+        tokens: at.tokens + r.tokens.len(),
+        sim,
+        decode: r.decode,
+    }
+}
+
+/// The snapshots after each accepted step, rebuilt by rolling them again:
+/// rollouts are deterministic, so this is the chain the session had, steps
+/// kept unsimulated included.
 fn replay(
     parts: &Parts,
     origin: Snapshot,
@@ -452,18 +458,10 @@ fn replay(
     let mut at = origin;
     for (i, step) in steps.iter().enumerate() {
         let mut rolled = decode_and_roll(parts, &at, std::slice::from_ref(step), gamma);
-        let Some((r, outcome)) = rolled.pop() else {
+        let Some((r, _)) = rolled.pop() else {
             return Err(format!("step {} could not be decoded", i + 1));
         };
-        outcome.map_err(|e| format!("step {}: {e}", i + 1))?;
-        let sim = r
-            .end
-            .ok_or_else(|| format!("step {} has no end state", i + 1))?;
-        at = Snapshot {
-            tokens: at.tokens + step.len(),
-            sim,
-            decode: r.decode,
-        };
+        at = advance(parts, &at, r);
         chain.push(at.clone());
     }
     Ok(chain)

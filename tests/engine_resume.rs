@@ -1,0 +1,100 @@
+//! Resuming a session whose steps were kept unsimulated: the simulator
+//! rejected every candidate, the loop kept one and stood the body in its end
+//! pose, and a resume must rebuild that same chain.
+
+use icmpg::config::Config;
+use icmpg::mpg::session::new_session;
+use icmpg::mpg::{Engine, Event, MpgSettings, Parts, SaveTo, SegmentStatus, Session};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Every event until the run settles.
+async fn run(parts: Arc<Parts>, session: Session, resume: bool) -> Vec<Event> {
+    let mut h = Engine::run(parts, session, resume, SaveTo::Nowhere);
+    let mut events = Vec::new();
+    loop {
+        let next = tokio::time::timeout(Duration::from_secs(120), h.events.recv())
+            .await
+            .expect("the engine went quiet for two minutes");
+        match next {
+            Some(e) => {
+                let settled = matches!(
+                    e,
+                    Event::Finished { .. } | Event::Failed(_) | Event::Cancelled
+                );
+                events.push(e);
+                if settled {
+                    return events;
+                }
+            }
+            None => return events,
+        }
+    }
+}
+
+fn finished(events: &[Event]) -> Session {
+    match events.last() {
+        Some(Event::Finished { session, .. }) => (**session).clone(),
+        other => panic!("expected Finished, got {other:?}"),
+    }
+}
+
+/// `session` as a process killed after its first `keep` steps left it.
+fn cut_after(session: &Session, mut keep: usize) -> Session {
+    let mut cut = session.clone();
+    cut.finished = false;
+    for seg in &mut cut.segments {
+        let n = seg.steps.len().min(keep);
+        seg.steps.truncate(n);
+        keep -= n;
+        if !seg.is_complete() {
+            seg.status = if seg.steps.is_empty() {
+                SegmentStatus::Pending
+            } else {
+                SegmentStatus::Running
+            };
+            seg.flagged = false;
+        }
+    }
+    cut
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_session_holding_unsimulated_steps_resumes_to_the_same_motion() {
+    // Motors of infinite stiffness blow rollouts up: steps are kept
+    // unsimulated.
+    let mut config = Config::default();
+    config.physics.joint_stiffness = f32::INFINITY;
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("engine-tests-cache");
+    let parts = Arc::new(Parts::build(&config, &cache).expect("parts build"));
+    let settings = MpgSettings {
+        seed: 5,
+        max_retriggers: 0,
+        ..MpgSettings::default()
+    };
+    let session = new_session("walk forward, then wave", settings, parts.backends());
+    let whole = run(parts.clone(), session, false).await;
+    let warned = whole
+        .iter()
+        .filter(|e| matches!(e, Event::Warning(w) if w.contains("unsimulated")))
+        .count();
+    let whole = finished(&whole);
+    let steps: Vec<_> = whole.segments.iter().flat_map(|s| &s.steps).collect();
+    let unsimulated = steps.iter().position(|s| s.fell && s.r_phy == 0.0);
+    let unsimulated = unsimulated.expect("no step was kept unsimulated");
+    assert!(warned >= 1);
+    assert!(unsimulated + 1 < steps.len(), "{} steps", steps.len());
+
+    // Killed just after the unsimulated step was saved.
+    let cut = cut_after(&whole, unsimulated + 1);
+    let kept = cut.tokens().len();
+    assert!(kept > 0 && kept < whole.tokens().len());
+    let resumed = run(parts, cut, true).await;
+    assert!(
+        !resumed.iter().any(|e| matches!(e, Event::Failed(_))),
+        "{:?}",
+        resumed.last()
+    );
+    assert_eq!(finished(&resumed).tokens(), whole.tokens());
+}
