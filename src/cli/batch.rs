@@ -13,7 +13,7 @@ use anyhow::{Context, bail};
 use futures_util::StreamExt;
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::run_to_end;
-use icmpg::mpg::{MpgSettings, Parts, session};
+use icmpg::mpg::{MpgSettings, session};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,6 +41,8 @@ pub struct Args {
     pub loop_args: LoopArgs,
     #[command(flatten)]
     pub backend: BackendArgs,
+    #[command(flatten)]
+    pub library: super::library_args::LibraryArgs,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -163,7 +165,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     for f in &formats {
         super::generate::Format::of(Path::new(&format!("x.{f}")))?;
     }
-    let config = load_config(global, &args.backend)?;
+    let mut config = load_config(global, &args.backend)?;
+    args.library.apply(&mut config.library);
     let settings = loop_settings(&config, &args.loop_args, None)?;
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("creating the output folder {}", args.out_dir.display()))?;
@@ -181,7 +184,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     manifest.settings = Some(settings.clone());
-    let parts = Arc::new(Parts::from_config(&config)?);
+    let parts = Arc::new(super::library_args::load_parts(&config)?);
     let rt = runtime()?;
     let out_dir = args.out_dir.clone();
     let export = config.export.clone();

@@ -6,7 +6,7 @@ use super::generate::{LoopArgs, Report, load_config, loop_settings, runtime};
 use anyhow::{Context, bail};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::run_to_end;
-use icmpg::mpg::{MpgSettings, Parts, session};
+use icmpg::mpg::{MpgSettings, session};
 use icmpg::physics::KinematicMetrics;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,8 @@ pub struct Args {
     pub loop_args: LoopArgs,
     #[command(flatten)]
     pub backend: BackendArgs,
+    #[command(flatten)]
+    pub library: super::library_args::LibraryArgs,
 }
 
 /// One prompt's result.
@@ -82,9 +84,10 @@ pub fn read_prompts(path: &Path) -> anyhow::Result<Vec<String>> {
 
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let prompts = read_prompts(&args.prompts)?;
-    let config = load_config(global, &args.backend)?;
+    let mut config = load_config(global, &args.backend)?;
+    args.library.apply(&mut config.library);
     let settings = loop_settings(&config, &args.loop_args, None)?;
-    let parts = Arc::new(Parts::from_config(&config)?);
+    let parts = Arc::new(super::library_args::load_parts(&config)?);
     let rt = runtime()?;
     let mut rows = Vec::with_capacity(prompts.len());
     for (i, prompt) in prompts.iter().enumerate() {

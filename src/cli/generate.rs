@@ -7,7 +7,7 @@ use icmpg::config::Config;
 use icmpg::io::ExportSettings;
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::{Outcome, run_to_end};
-use icmpg::mpg::{Event, MpgSettings, Parts, session};
+use icmpg::mpg::{Event, MpgSettings, session};
 use icmpg::physics::KinematicMetrics;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -37,6 +37,8 @@ pub struct Args {
     pub resume: Option<String>,
     #[command(flatten)]
     pub backend: BackendArgs,
+    #[command(flatten)]
+    pub library: super::library_args::LibraryArgs,
 }
 
 /// The loop's knobs as flags; unset ones keep the settings file's values.
@@ -119,6 +121,10 @@ pub struct SegmentReport {
     pub action: String,
     pub frames: usize,
     pub flagged: bool,
+    /// The library the action came from.
+    pub library: Option<String>,
+    /// `library/clip` of the demonstrations the motion was drawn from.
+    pub demo_clips: Vec<String>,
 }
 
 /// What `--json` prints (and a `.json` output holds).
@@ -153,6 +159,8 @@ impl Report {
                     action: x.action.clone(),
                     frames: x.frames,
                     flagged: x.flagged,
+                    library: x.detail.library.clone(),
+                    demo_clips: x.detail.demo_clips.clone(),
                 })
                 .collect(),
             frames: outcome.motion.len(),
@@ -241,7 +249,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     for path in &args.out {
         Format::of(path)?;
     }
-    let config = load_config(global, &args.backend)?;
+    let mut config = load_config(global, &args.backend)?;
+    args.library.apply(&mut config.library);
     // Check what the person typed before the parts are built (that takes a while).
     let fresh = match &args.resume {
         Some(_) => None,
@@ -250,7 +259,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
             loop_settings(&config, &args.loop_args, args.seed)?,
         )),
     };
-    let parts = Arc::new(Parts::from_config(&config)?);
+    let parts = Arc::new(super::library_args::load_parts(&config)?);
     let (session, resume) = match (&args.resume, fresh) {
         (Some(id), _) => (session::load(id)?, true),
         (None, Some((text, settings))) => (

@@ -5,16 +5,21 @@ use super::GlobalArgs;
 use anyhow::Context;
 use icmpg::config::Config;
 use icmpg::library::import::{ImportFailure, ImportOptions, import_path};
-use icmpg::library::store::{BUILTIN, list_libraries, save_user_library};
+use icmpg::library::labels::ActiveLibrary;
+use icmpg::library::store::{list_libraries, load_named, save_user_library};
 use icmpg::tokens::cache::load_or_build;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Import BVH, HumanML3D or AMASS mocap as a user library and build its codebook.
     Import(ImportArgs),
-    /// List the built-in library and the imported ones (* marks the active one).
+    /// List the built-in library and the imported ones (* marks the active ones).
     List(ListArgs),
+    /// A library's labels with their clips and frames, its codebook's
+    /// reconstruction error, and which labels became new actions.
+    Show(ShowArgs),
     /// Write the library as planner and generator training pairs (chat JSONL).
     ExportSft(super::export_sft::Args),
     /// Fit SemAligner's projection over the library's phrasings.
@@ -25,6 +30,7 @@ pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
     match command {
         Command::Import(a) => import(global, a),
         Command::List(a) => list(global, a),
+        Command::Show(a) => show(global, a),
         Command::ExportSft(a) => super::export_sft::run(global, a),
         Command::TrainAligner(a) => super::train_aligner::run(global, a),
     }
@@ -51,6 +57,16 @@ pub struct ImportArgs {
 #[derive(Debug, clap::Args)]
 pub struct ListArgs {
     /// Print the list as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `icmpg library show`: what one library holds and makes.
+#[derive(Debug, clap::Args)]
+pub struct ShowArgs {
+    /// The library: `builtin` or a name from `icmpg library list`.
+    pub name: String,
+    /// Print it as JSON.
     #[arg(long)]
     pub json: bool,
 }
@@ -118,10 +134,8 @@ fn print_failures(failed: &[ImportFailure]) {
 
 fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
     let config = load_config(global)?;
-    let active = match config.library.active.as_str() {
-        "" => BUILTIN,
-        name => name,
-    };
+    let active = config.library.active.names();
+    let active = |name: &str| active.iter().any(|a| a == name);
     let entries = list_libraries().context("listing libraries")?;
     if args.json {
         let rows: Vec<serde_json::Value> = entries
@@ -130,7 +144,7 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
                 Ok(info) => serde_json::json!({
                     "name": info.name, "clips": info.clips, "frames": info.frames,
                     "path": info.path.as_ref().map(|p| p.display().to_string()),
-                    "active": info.name == active,
+                    "active": active(&info.name),
                 }),
                 Err(err) => serde_json::json!({"error": err.to_string()}),
             })
@@ -142,7 +156,7 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
         match entry {
             Ok(info) => println!(
                 "{} {:<24} {:>5} clips {:>8} frames{}",
-                if info.name == active { "*" } else { " " },
+                if active(&info.name) { "*" } else { " " },
                 info.name,
                 info.clips,
                 info.frames,
@@ -152,6 +166,85 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
             ),
             Err(err) => println!("  (unreadable) {err}"),
         }
+    }
+    Ok(())
+}
+
+/// One label of a library: how many clips show it, their frames, and the
+/// action it is planned as.
+#[derive(Debug, serde::Serialize)]
+struct LabelRow {
+    label: String,
+    clips: usize,
+    frames: usize,
+    action: Option<String>,
+    new_action: bool,
+}
+
+fn show(global: &GlobalArgs, args: ShowArgs) -> anyhow::Result<()> {
+    let config = load_config(global)?;
+    let library = load_named(&args.name)?;
+    let active = ActiveLibrary::combine(vec![(args.name.clone(), library)])?;
+    let codebook = load_or_build(&active.library, &config.codebook)
+        .context("building the library's codebook")?;
+    let mut rows: BTreeMap<String, LabelRow> = BTreeMap::new();
+    for clip in &active.tagged {
+        let row = rows.entry(clip.text.clone()).or_insert_with(|| LabelRow {
+            label: clip.text.clone(),
+            clips: 0,
+            frames: 0,
+            new_action: clip
+                .action
+                .as_ref()
+                .is_some_and(|a| active.new_actions.contains_key(a)),
+            action: clip.action.clone(),
+        });
+        row.clips += 1;
+        row.frames += clip.motion.len();
+    }
+    let errors: Vec<f32> = active
+        .library
+        .clips
+        .iter()
+        .map(|c| codebook.reconstruction_error(&c.motion))
+        .collect();
+    let mean_mm = 1000.0 * errors.iter().sum::<f32>() / errors.len().max(1) as f32;
+    let rows: Vec<LabelRow> = rows.into_values().collect();
+    if args.json {
+        let out = serde_json::json!({
+            "library": args.name,
+            "clips": active.library.clips.len(),
+            "frames": active.library.clips.iter().map(|c| c.motion.len()).sum::<usize>(),
+            "codebook": codebook.size(),
+            "reconstruction_error_mm": mean_mm,
+            "labels": rows,
+            "new_actions": active.new_actions.keys().collect::<Vec<_>>(),
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "library `{}`: {} clips, codebook of {} tokens, reconstruction error {mean_mm:.1} mm (pelvis-relative, mean over clips)",
+        args.name,
+        active.library.clips.len(),
+        codebook.size()
+    );
+    println!("{:<28} {:>5} {:>8}  action", "label", "clips", "frames");
+    for r in &rows {
+        println!(
+            "{:<28} {:>5} {:>8}  {}{}",
+            r.label,
+            r.clips,
+            r.frames,
+            r.action.as_deref().unwrap_or("-"),
+            if r.new_action { " (new)" } else { "" }
+        );
+    }
+    let new: Vec<&str> = active.new_actions.keys().map(String::as_str).collect();
+    if new.is_empty() {
+        println!("every label means a built-in action");
+    } else {
+        println!("new actions: {}", new.join(", "));
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ pub mod eval;
 pub mod export_sft;
 pub mod generate;
 pub mod library;
+pub mod library_args;
 pub mod models;
 pub mod sessions;
 pub mod train_aligner;

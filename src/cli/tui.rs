@@ -15,6 +15,8 @@ pub struct Args {
     /// Text to start with in the prompt editor.
     #[arg(long, value_name = "TEXT")]
     pub prompt: Option<String>,
+    #[command(flatten)]
+    pub library: super::library_args::LibraryArgs,
 }
 
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
@@ -24,7 +26,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
              for scripts use `icmpg generate \"<prompt>\" -o <file>`"
         );
     }
-    let config = Config::load(global.config.as_deref()).context("loading the settings")?;
+    let mut config = Config::load(global.config.as_deref()).context("loading the settings")?;
+    args.library.apply(&mut config.library);
     let export_dir = std::env::current_dir().context("finding the working directory")?;
     icmpg::tui::run(
         config,

@@ -119,6 +119,18 @@ impl ActionSet {
     pub fn is_empty(&self) -> bool {
         self.actions.is_empty()
     }
+
+    /// This set with `more` after its own actions (a library's labels);
+    /// an action of `more` named like one already here is left out.
+    pub fn extended(&self, more: Vec<Action>) -> ActionSet {
+        let mut actions = self.actions.clone();
+        for a in more {
+            if self.get(&a.name).is_none() {
+                actions.push(a);
+            }
+        }
+        ActionSet { actions }
+    }
 }
 
 #[cfg(test)]

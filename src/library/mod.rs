@@ -9,23 +9,74 @@ use std::sync::LazyLock;
 pub mod actions;
 pub mod authored;
 pub mod import;
+pub mod labels;
 pub mod store;
 
 pub use actions::{Action, ActionSet};
 
-/// Which library is active (the `[library]` table of the settings file).
+/// Which libraries are active (the `[library]` table of the settings file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LibrarySettings {
-    /// `builtin`, or the name of a library made by `icmpg library import`.
-    pub active: String,
+    /// `builtin`, the name of a library made by `icmpg library import`, or
+    /// a list of them used together (`["builtin", "studio"]`).
+    pub active: ActiveNames,
 }
 
 impl Default for LibrarySettings {
     fn default() -> LibrarySettings {
         LibrarySettings {
-            active: store::BUILTIN.to_string(),
+            active: ActiveNames::One(store::BUILTIN.to_string()),
         }
+    }
+}
+
+/// One library name or several, as the settings file and `--library` give them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ActiveNames {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl ActiveNames {
+    /// From `--library`'s `NAME[,NAME]`.
+    pub fn parse(list: &str) -> ActiveNames {
+        let names: Vec<String> = list
+            .split(',')
+            .map(str::trim)
+            .filter(|n| !n.is_empty())
+            .map(str::to_string)
+            .collect();
+        match <[String; 1]>::try_from(names) {
+            Ok([one]) => ActiveNames::One(one),
+            Err(names) => ActiveNames::Many(names),
+        }
+    }
+
+    /// The names in order, repeats dropped; an empty name means the
+    /// built-in library.
+    pub fn names(&self) -> Vec<String> {
+        let given: Vec<&str> = match self {
+            ActiveNames::One(n) => vec![n.as_str()],
+            ActiveNames::Many(ns) => ns.iter().map(String::as_str).collect(),
+        };
+        let mut names: Vec<String> = Vec::new();
+        for n in given {
+            let n = match n.trim() {
+                "" => store::BUILTIN,
+                n => n,
+            };
+            if !names.iter().any(|x| x == n) {
+                names.push(n.to_string());
+            }
+        }
+        names
+    }
+
+    /// Whether `name` is among the active libraries.
+    pub fn contains(&self, name: &str) -> bool {
+        self.names().iter().any(|n| n == name)
     }
 }
 
@@ -137,6 +188,29 @@ impl Library {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn active_libraries_are_a_name_or_a_list() {
+        let parse = |t: &str| toml::from_str::<LibrarySettings>(t).map(|s| s.active.names());
+        assert_eq!(parse("active = \"studio\"").unwrap(), ["studio"]);
+        assert_eq!(
+            parse("active = [\"builtin\", \"studio\", \"builtin\"]").unwrap(),
+            ["builtin", "studio"]
+        );
+        assert_eq!(parse("").unwrap(), ["builtin"]);
+        assert!(parse("active = 3").is_err());
+        assert_eq!(
+            ActiveNames::parse("builtin, studio").names(),
+            ["builtin", "studio"]
+        );
+        assert_eq!(
+            ActiveNames::parse("studio"),
+            ActiveNames::One("studio".into())
+        );
+        assert!(ActiveNames::parse(",").names().is_empty());
+        let written = toml::to_string(&LibrarySettings::default()).unwrap();
+        assert_eq!(written.trim(), "active = \"builtin\"");
+    }
 
     #[test]
     fn content_hash_sees_every_change() {

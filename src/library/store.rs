@@ -1,6 +1,7 @@
 //! User libraries on disk: one folder per library under the data dir,
 //! holding `library.json`; the built-in library is always there as well.
 
+use super::labels::ActiveLibrary;
 use super::{Library, LibrarySettings};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -27,6 +28,14 @@ pub enum StoreError {
     },
     #[error("library file {}: {message} (import the library again to rewrite it)", path.display())]
     Corrupt { path: PathBuf, message: String },
+    #[error(
+        "library `{0}` has no clips: import mocap into it with `icmpg library import PATH --name {0}`"
+    )]
+    Empty(String),
+    #[error(
+        "`[library] active` names no library: give one, e.g. `active = \"builtin\"` or `active = [\"builtin\", \"studio\"]`"
+    )]
+    NoneActive,
     #[error(transparent)]
     Io(#[from] crate::io::IoError),
 }
@@ -173,10 +182,25 @@ pub fn list_libraries() -> Result<Vec<Result<LibraryInfo, StoreError>>, StoreErr
     Ok(list_libraries_in(&libraries_dir()?))
 }
 
-/// The library `settings.active` names: the built-in one by default.
-pub fn load_active(settings: &LibrarySettings) -> Result<Library, StoreError> {
-    match settings.active.as_str() {
-        "" | BUILTIN => Ok(Library::builtin()),
+/// The library named `name`: the built-in one, or a stored one in the data dir.
+pub fn load_named(name: &str) -> Result<Library, StoreError> {
+    match name {
+        BUILTIN => Ok(Library::builtin()),
         name => load_library_in(&libraries_dir()?, name),
     }
+}
+
+/// The libraries `settings.active` names, combined: the built-in one by
+/// default. A library that does not load is an error naming it, never a
+/// fall back to another.
+pub fn load_active(settings: &LibrarySettings) -> Result<ActiveLibrary, StoreError> {
+    let names = settings.active.names();
+    if names.is_empty() {
+        return Err(StoreError::NoneActive);
+    }
+    let libraries = names
+        .into_iter()
+        .map(|name| load_named(&name).map(|library| (name, library)))
+        .collect::<Result<Vec<_>, _>>()?;
+    ActiveLibrary::combine(libraries)
 }

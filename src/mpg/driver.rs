@@ -181,13 +181,14 @@ impl Driver {
                 self.rolls.clear();
             }
             Effect::RequestPlan { ticket, text } => {
-                let planner = self.parts.planner.clone();
+                let parts = self.parts.clone();
                 self.spawn(ticket, async move {
-                    let result = planner
+                    let result = parts
+                        .planner
                         .plan(&text)
                         .await
                         .map(|plan| Planned {
-                            segments: segment_states(&plan),
+                            segments: segment_states(&parts, &plan),
                             cot: plan.cot,
                         })
                         .map_err(|e| e.to_string());
@@ -195,12 +196,13 @@ impl Driver {
                 });
             }
             Effect::RequestSegmentPlan { ticket, text } => {
-                let planner = self.parts.planner.clone();
+                let parts = self.parts.clone();
                 self.spawn(ticket, async move {
-                    let result = planner
+                    let result = parts
+                        .planner
                         .plan(&text)
                         .await
-                        .map(|plan| segment_states(&plan))
+                        .map(|plan| segment_states(&parts, &plan))
                         .map_err(|e| e.to_string());
                     Done::Input(Input::Replanned { ticket, result })
                 });
@@ -475,6 +477,14 @@ fn plan_of(session: &Session) -> Plan {
     }
 }
 
-fn segment_states(plan: &Plan) -> Vec<SegmentState> {
-    plan.segments.iter().map(SegmentState::from_plan).collect()
+/// The plan's segments, each naming the library and clips it draws on.
+fn segment_states(parts: &Parts, plan: &Plan) -> Vec<SegmentState> {
+    plan.segments
+        .iter()
+        .map(|seg| {
+            let mut state = SegmentState::from_plan(seg);
+            parts.provenance(&mut state, S_DEM);
+            state
+        })
+        .collect()
 }

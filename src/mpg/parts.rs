@@ -1,9 +1,10 @@
 //! Every part the loop runs against, built once from the settings.
 
 use super::fsm::Proposed;
-use super::types::Backends;
+use super::types::{Backends, SegmentState};
 use crate::config::Config;
-use crate::library::{ActionSet, Library};
+use crate::library::labels::ActiveLibrary;
+use crate::library::store::{StoreError, load_active};
 use crate::llm::offline::ActionIndex;
 use crate::llm::{Demonstration, Generator, LlmError, Planner, Proposals};
 use crate::motion::{Motion, Pose, Skeleton};
@@ -11,14 +12,18 @@ use crate::physics::{SimState, Simulator};
 use crate::semantic::{SemanticScorer, SemanticSettings};
 use crate::text::onnx::OnnxError;
 use crate::text::{SemAligner, TextError};
-use crate::tokens::{Codebook, Demonstrations, Token, TokensError};
+use crate::tokens::cache::{cache_path, load_or_train};
+use crate::tokens::{Codebook, Demonstrations, LabelledClip, Token, TokensError, teaches};
 use glam::{Quat, Vec3};
 use std::path::Path;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum PartsError {
+    #[error(transparent)]
+    Library(#[from] StoreError),
     #[error(transparent)]
     Codebook(#[from] TokensError),
     #[error(transparent)]
@@ -29,51 +34,85 @@ pub enum PartsError {
     Backend(#[from] LlmError),
 }
 
+/// How the parts came to be: trained now, or the codebook read from the cache.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BuildReport {
+    pub from_cache: bool,
+    pub elapsed: Duration,
+}
+
 /// The library, codebook, demonstrations, retrieval index, scorer, planner,
 /// generator and simulator of one configuration.
 pub struct Parts {
-    /// Name and content hash of the active library.
+    /// Name and content hash of the active libraries.
     pub library: String,
+    /// The active libraries' clips, their sources and the action set.
+    pub active: ActiveLibrary,
     pub codebook: Codebook,
     pub demonstrations: Demonstrations,
+    /// `library/clip` of each of `demonstrations.s_dem`, in order.
+    pub demo_clips: Vec<String>,
     /// Retrieval over `demonstrations.s_dem` (S_dem for each segment).
     pub aligner: SemAligner,
     pub scorer: Arc<dyn SemanticScorer>,
     pub planner: Arc<dyn Planner>,
     pub generator: Arc<dyn Generator>,
     pub simulator: Simulator,
+    pub build: BuildReport,
 }
 
 impl Parts {
-    /// Every part as the settings ask: the built-in library, its codebook
-    /// (cached in the user cache dir), demonstrations, text encoder,
+    /// Every part as the settings ask: the active libraries (`[library]
+    /// active`), their codebook (cached in the user cache dir by the
+    /// libraries' content hash), demonstrations, action set, text encoder,
     /// retrieval, semantic scorer, planner, generator and simulator.
     pub fn from_config(config: &Config) -> Result<Parts, PartsError> {
-        let library = Library::builtin();
-        let codebook = crate::tokens::cache::load_or_build(&library, &config.codebook)?;
-        Parts::assemble(config, library, codebook)
+        Parts::build_in(config, crate::io::paths::cache_dir().as_deref())
     }
 
     /// As `from_config`, with the codebook cached in `cache_dir`.
     pub fn build(config: &Config, cache_dir: &Path) -> Result<Parts, PartsError> {
-        let library = Library::builtin();
+        Parts::build_in(config, Some(cache_dir))
+    }
+
+    fn build_in(config: &Config, cache_dir: Option<&Path>) -> Result<Parts, PartsError> {
+        let started = Instant::now();
+        let active = load_active(&config.library)?;
+        let library = &active.library;
+        let hash = library.content_hash();
         let motions = || library.clips.iter().map(|c| c.motion.clone()).collect();
-        let codebook = crate::tokens::cache::load_or_train(
-            cache_dir,
-            &library.content_hash(),
-            &config.codebook,
-            motions,
-        )?;
-        Parts::assemble(config, library, codebook)
+        let (codebook, from_cache) = match cache_dir {
+            Some(dir) => {
+                let cached = cache_path(dir, &hash, &config.codebook).is_file();
+                let book = load_or_train(dir, &hash, &config.codebook, motions)?;
+                (book, cached)
+            }
+            None => (Codebook::train(&motions(), &config.codebook), false),
+        };
+        let mut parts = Parts::assemble(config, active, codebook)?;
+        parts.build = BuildReport {
+            from_cache,
+            elapsed: started.elapsed(),
+        };
+        Ok(parts)
     }
 
     fn assemble(
         config: &Config,
-        library: Library,
+        active: ActiveLibrary,
         codebook: Codebook,
     ) -> Result<Parts, PartsError> {
-        let demonstrations = Demonstrations::build(&library, &codebook);
-        let actions = ActionSet::builtin();
+        let clips = active.tagged.iter().map(|c| LabelledClip {
+            text: &c.text,
+            action: c.action.as_deref(),
+            motion: &c.motion,
+        });
+        let demonstrations = Demonstrations::from_clips(clips, &codebook);
+        let demo_clips = (0..active.tagged.len())
+            .filter(|&i| teaches(&active.tagged[i].text, &active.tagged[i].motion))
+            .map(|i| active.clip_id(i))
+            .collect();
+        let actions = &active.actions;
         let encoder = crate::text::encoder_from_settings(&config.text, actions)?;
         let aligner =
             crate::text::aligner_from_settings(&config.text, encoder.clone(), &demonstrations)?;
@@ -94,17 +133,38 @@ impl Parts {
             ActionIndex::from_action_set(actions),
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
-        let hash = library.content_hash();
+        let hash = active.library.content_hash();
         Ok(Parts {
-            library: format!("{} ({})", library.name, &hash[..hash.len().min(12)]),
+            library: format!("{} ({})", active.name, &hash[..hash.len().min(12)]),
+            active,
             codebook,
             demonstrations,
+            demo_clips,
             aligner,
             scorer,
             planner,
             generator,
             simulator: Simulator::new(&config.physics),
+            build: BuildReport {
+                from_cache: false,
+                elapsed: Duration::ZERO,
+            },
         })
+    }
+
+    /// Where a planned segment's motion comes from: the library its action
+    /// came from and the clips of its `k` demonstrations (S_dem).
+    pub fn provenance(&self, segment: &mut SegmentState, k: usize) {
+        segment.detail.library = Some(self.active.action_source(&segment.action).to_string());
+        segment.detail.demo_clips = self
+            .aligner
+            .retrieve(&segment.text, k)
+            .into_iter()
+            .filter_map(|d| {
+                let i = self.demonstrations.s_dem.iter().position(|x| x == d)?;
+                self.demo_clips.get(i).cloned()
+            })
+            .collect();
     }
 
     pub fn backends(&self) -> Backends {

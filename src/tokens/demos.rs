@@ -35,6 +35,11 @@ pub struct LabelledClip<'a> {
     pub motion: &'a Motion,
 }
 
+/// Whether a clip makes a demonstration: it has words and frames.
+pub fn teaches(text: &str, motion: &Motion) -> bool {
+    !text.trim().is_empty() && !motion.is_empty()
+}
+
 impl Demonstrations {
     /// Encodes every clip with text into S_dem and the first clip of each
     /// action, cut to `A_DEM_TOKENS`, into A_dem. Clips without text are
@@ -45,10 +50,10 @@ impl Demonstrations {
     ) -> Demonstrations {
         let mut demos = Demonstrations::default();
         for clip in clips {
-            let text = clip.text.trim();
-            if text.is_empty() || clip.motion.is_empty() {
+            if !teaches(clip.text, clip.motion) {
                 continue;
             }
+            let text = clip.text.trim();
             let tokens = codebook.encode(clip.motion);
             if let Some(action) = clip.action {
                 demos
