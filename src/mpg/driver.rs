@@ -9,7 +9,7 @@
 //! a step does not grow with the motion already made.
 
 use super::MpgSettings;
-use super::fsm::{Effect, Input, Machine, Planned, RollOutcome, Ticket};
+use super::fsm::{Effect, Input, Machine, Planned, RollOutcome, Ticket, WorkError};
 use super::handle::{COMMAND_CAPACITY, EVENT_CAPACITY, EngineHandle};
 use super::parts::Parts;
 use super::session;
@@ -91,11 +91,11 @@ enum Done {
     Rolled {
         ticket: Ticket,
         rolled: Vec<Rolled>,
-        results: Vec<Result<RollOutcome, String>>,
+        results: Vec<Result<RollOutcome, WorkError>>,
     },
     Restored {
         ticket: Ticket,
-        result: Result<Vec<Snapshot>, String>,
+        result: Result<Vec<Snapshot>, WorkError>,
     },
 }
 
@@ -191,7 +191,7 @@ impl Driver {
                             segments: segment_states(&parts, &plan),
                             cot: plan.cot,
                         })
-                        .map_err(|e| e.to_string());
+                        .map_err(WorkError::from);
                     Done::Input(Input::Planned { ticket, result })
                 });
             }
@@ -203,7 +203,7 @@ impl Driver {
                         .plan(&text)
                         .await
                         .map(|plan| segment_states(&parts, &plan))
-                        .map_err(|e| e.to_string());
+                        .map_err(WorkError::from);
                     Done::Input(Input::Replanned { ticket, result })
                 });
             }
@@ -231,7 +231,7 @@ impl Driver {
                         .propose(&req)
                         .await
                         .map(|p| parts.checked(p))
-                        .map_err(|e| e.to_string());
+                        .map_err(WorkError::from);
                     Done::Input(Input::Proposed { ticket, result })
                 });
             }
@@ -259,9 +259,7 @@ impl Driver {
                     None => {
                         let results = candidates
                             .iter()
-                            .map(|_| {
-                                Err(format!("no simulation snapshot after {prefix_len} tokens"))
-                            })
+                            .map(|_| Err(WorkError::NoSnapshot(prefix_len)))
                             .collect();
                         self.spawn(ticket, async move {
                             Done::Input(Input::Rolled { ticket, results })
@@ -394,7 +392,7 @@ fn decode_and_roll(
     from: &Snapshot,
     candidates: &[Vec<Token>],
     gamma: f32,
-) -> Vec<(Rolled, Result<RollOutcome, String>)> {
+) -> Vec<(Rolled, Result<RollOutcome, WorkError>)> {
     let decoded: Vec<(Motion, DecodeState)> = candidates
         .iter()
         .map(|c| parts.codebook.decode_from(&from.decode, c))
@@ -426,7 +424,7 @@ fn decode_and_roll(
                     decode,
                     end: None,
                 };
-                (rolled, Err(e.to_string()))
+                (rolled, Err(e.into()))
             }
         })
         .collect()
@@ -455,13 +453,13 @@ fn replay(
     origin: Snapshot,
     steps: &[Vec<Token>],
     gamma: f32,
-) -> Result<Vec<Snapshot>, String> {
+) -> Result<Vec<Snapshot>, WorkError> {
     let mut chain = Vec::with_capacity(steps.len());
     let mut at = origin;
     for (i, step) in steps.iter().enumerate() {
         let mut rolled = decode_and_roll(parts, &at, std::slice::from_ref(step), gamma);
         let Some((r, _)) = rolled.pop() else {
-            return Err(format!("step {} could not be decoded", i + 1));
+            return Err(WorkError::Undecodable(i + 1));
         };
         at = advance(parts, &at, r);
         chain.push(at.clone());

@@ -1,6 +1,6 @@
 //! The user's commands: accept, reject, re-trigger, edit, pause, cancel, set.
 
-use super::{Effect, Machine, Phase};
+use super::{Effect, Machine, Phase, WorkError};
 use crate::mpg::types::{Command, Event, SegmentState, SegmentStatus};
 
 impl Machine {
@@ -148,7 +148,7 @@ impl Machine {
     pub(super) fn on_replanned(
         &mut self,
         s: usize,
-        result: Result<Vec<SegmentState>, String>,
+        result: Result<Vec<SegmentState>, WorkError>,
         out: &mut Vec<Effect>,
     ) {
         let revision = self.session.segments[s].revision + 1;
@@ -163,7 +163,7 @@ impl Machine {
             }
             other => {
                 let why = match other {
-                    Err(e) => e,
+                    Err(e) => e.to_string(),
                     Ok(_) => "no action recognised".into(),
                 };
                 Self::emit(

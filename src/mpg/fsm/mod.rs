@@ -19,7 +19,9 @@ mod step;
 #[cfg(test)]
 mod tests;
 
-pub use protocol::{CandidateRequest, Effect, Input, Planned, Proposed, RollOutcome, Ticket};
+pub use protocol::{
+    CandidateRequest, Effect, Input, Planned, Proposed, RollOutcome, Ticket, WorkError,
+};
 
 use super::types::{Candidate, Event, SegmentState, Session};
 

@@ -1,8 +1,11 @@
 //! The protocol between the machine and whoever runs its effects: tickets,
 //! the inputs that answer them and the effects that ask for work.
 
+use crate::llm::LlmError;
 use crate::mpg::types::{Command, Event, SegmentState, Session};
+use crate::physics::RolloutRejected;
 use crate::tokens::Token;
+use std::sync::Arc;
 
 /// Names one piece of requested work; answers carry it back.
 pub type Ticket = u64;
@@ -28,7 +31,28 @@ pub struct Planned {
     pub segments: Vec<SegmentState>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// Why a piece of requested work came back without its result.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum WorkError {
+    /// The planner or generator failed.
+    #[error(transparent)]
+    Llm(Arc<LlmError>),
+    /// The simulator refused the candidate.
+    #[error(transparent)]
+    Rejected(#[from] RolloutRejected),
+    #[error("no simulation snapshot after {0} tokens")]
+    NoSnapshot(usize),
+    #[error("step {0} could not be decoded")]
+    Undecodable(usize),
+}
+
+impl From<LlmError> for WorkError {
+    fn from(e: LlmError) -> WorkError {
+        WorkError::Llm(Arc::new(e))
+    }
+}
+
+#[derive(Debug, Clone)]
 pub enum Input {
     /// Begin a fresh session: plan the prompt.
     Start,
@@ -36,25 +60,25 @@ pub enum Input {
     Resume,
     Planned {
         ticket: Ticket,
-        result: Result<Planned, String>,
+        result: Result<Planned, WorkError>,
     },
     /// The re-plan of an edited segment (one or more segments replace it).
     Replanned {
         ticket: Ticket,
-        result: Result<Vec<SegmentState>, String>,
+        result: Result<Vec<SegmentState>, WorkError>,
     },
     Restored {
         ticket: Ticket,
-        result: Result<(), String>,
+        result: Result<(), WorkError>,
     },
     Proposed {
         ticket: Ticket,
-        result: Result<Proposed, String>,
+        result: Result<Proposed, WorkError>,
     },
     /// One result per candidate of the `RollCandidates` it answers.
     Rolled {
         ticket: Ticket,
-        results: Vec<Result<RollOutcome, String>>,
+        results: Vec<Result<RollOutcome, WorkError>>,
     },
     /// One R_sem per index of the `ScoreCandidates` it answers.
     Scored {

@@ -3,6 +3,7 @@
 use super::select::{Rule, Selection, clamp_r_phy, clamp_r_sem, select, top_k};
 use super::{
     CandidateRequest, Choice, Effect, Machine, Phase, Planned, Proposed, RollOutcome, StepWork,
+    WorkError,
 };
 use crate::mpg::types::{Candidate, Event, SegmentState, SegmentStatus, StepRecord};
 use crate::rng::Rng;
@@ -51,7 +52,7 @@ impl Machine {
         }
     }
 
-    pub(super) fn on_planned(&mut self, result: Result<Planned, String>, out: &mut Vec<Effect>) {
+    pub(super) fn on_planned(&mut self, result: Result<Planned, WorkError>, out: &mut Vec<Effect>) {
         match result {
             Err(e) => self.fail(format!("the planner failed: {e}"), out),
             Ok(plan) if plan.segments.is_empty() => self.fail(
@@ -148,7 +149,11 @@ impl Machine {
         out.push(Effect::RequestCandidates { ticket, request });
     }
 
-    pub(super) fn on_proposed(&mut self, result: Result<Proposed, String>, out: &mut Vec<Effect>) {
+    pub(super) fn on_proposed(
+        &mut self,
+        result: Result<Proposed, WorkError>,
+        out: &mut Vec<Effect>,
+    ) {
         let Some(segment) = self.work.as_ref().map(|w| w.segment) else {
             return;
         };
@@ -221,7 +226,7 @@ impl Machine {
 
     pub(super) fn on_rolled(
         &mut self,
-        results: Vec<Result<RollOutcome, String>>,
+        results: Vec<Result<RollOutcome, WorkError>>,
         out: &mut Vec<Effect>,
     ) {
         let rule = self.rule();
@@ -247,7 +252,7 @@ impl Machine {
                     work.fell[i] = fell;
                 }
                 Ok((None, _)) => c.rejected = Some("non-finite physical reward".into()),
-                Err(reason) => c.rejected = Some(reason),
+                Err(reason) => c.rejected = Some(reason.to_string()),
             }
         }
         let top = top_k(&work.candidates, rule.top_k);

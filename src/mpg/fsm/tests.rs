@@ -1,12 +1,14 @@
 //! The machine driven by a scripted world.
 
 use super::*;
+use crate::llm::LlmError;
 use crate::mpg::MpgSettings;
 use crate::mpg::types::{Backends, Command, SegmentStatus};
+use crate::physics::RolloutRejected;
 use crate::tokens::Token;
 
 type Propose = Box<dyn FnMut(&CandidateRequest) -> Vec<Vec<Token>>>;
-type Roll = Box<dyn Fn(&[Token]) -> Result<RollOutcome, String>>;
+type Roll = Box<dyn Fn(&[Token]) -> Result<RollOutcome, WorkError>>;
 type Sem = Box<dyn FnMut(&[Token]) -> f32>;
 use std::collections::{HashMap, VecDeque};
 
@@ -312,7 +314,7 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
     let mut w = World::new(vec![seg("he runs", 32)]);
     w.roll = Box::new(|t| {
         if t[0] >= 8 {
-            Err("simulation went non-finite".into())
+            Err(RolloutRejected::Diverged { frame: 3 }.into())
         } else {
             Ok(RollOutcome {
                 r_phy: t[0] as f32 / 10.0,
@@ -328,7 +330,7 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
 
     let mut m = Machine::new(session("run", MpgSettings::default()));
     let mut w = World::new(vec![seg("he runs", 32)]);
-    w.roll = Box::new(|_| Err("exploded".into()));
+    w.roll = Box::new(|_| Err(RolloutRejected::Diverged { frame: 3 }.into()));
     w.run(&mut m, Input::Start);
     // With nothing simulated in any attempt, one candidate is kept
     // unsimulated, counted as a fall and flagged: the motion goes on.
@@ -337,7 +339,7 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
     let s = &m.session().segments[0];
     assert!(s.flagged && s.steps[0].fell && s.steps[0].r_phy == 0.0);
     assert_eq!(w.chain, m.session().tokens());
-    let warned = |e: &Event| matches!(e, Event::Warning(m) if m.contains("exploded"));
+    let warned = |e: &Event| matches!(e, Event::Warning(m) if m.contains("blew up"));
     assert_eq!(w.count(warned), 1);
 }
 
@@ -369,7 +371,11 @@ fn empty_prompt_and_empty_plan_fail_with_a_message() {
     };
     let out = m.step(Input::Planned {
         ticket: t,
-        result: Err("connection refused".into()),
+        result: Err(LlmError::Unreachable {
+            url: "http://127.0.0.1:9".into(),
+            reason: "connection refused".into(),
+        }
+        .into()),
     });
     assert!(
         out.iter().any(
