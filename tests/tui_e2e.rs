@@ -1,77 +1,12 @@
 //! End to end: the real binary inside tmux, driven by keys as a person would
 //! from an empty screen to an exported BVH, read back and checked.
 
+mod tui_common;
+
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use std::path::Path;
-use std::process::Command;
-use std::time::{Duration, Instant};
-
-/// A tmux server of our own, killed when the test ends however it ends.
-struct Tmux {
-    socket: String,
-}
-
-impl Tmux {
-    fn run(&self, args: &[&str]) -> std::process::Output {
-        Command::new("tmux")
-            .arg("-L")
-            .arg(&self.socket)
-            .args(args)
-            .output()
-            .expect("tmux runs")
-    }
-
-    fn screen(&self) -> String {
-        String::from_utf8_lossy(&self.run(&["capture-pane", "-p", "-t", "e2e"]).stdout).into_owned()
-    }
-
-    fn keys(&self, keys: &[&str]) {
-        let mut args = vec!["send-keys", "-t", "e2e"];
-        args.extend_from_slice(keys);
-        assert!(self.run(&args).status.success(), "send-keys {keys:?}");
-    }
-
-    fn type_text(&self, text: &str) {
-        assert!(
-            self.run(&["send-keys", "-t", "e2e", "-l", text])
-                .status
-                .success()
-        );
-    }
-
-    /// Waits until the screen shows `text`; fails with the screen if it never does.
-    fn wait_for(&self, text: &str, timeout: Duration) -> String {
-        let start = Instant::now();
-        loop {
-            let screen = self.screen();
-            if screen.contains(text) {
-                return screen;
-            }
-            assert!(
-                start.elapsed() < timeout,
-                "waited {timeout:?} for {text:?}; the screen shows:\n{screen}"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        let _ = self.run(&["kill-server"]);
-    }
-}
-
-fn tmux_available() -> bool {
-    Command::new("tmux")
-        .arg("-V")
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
-fn shell_quote(path: &Path) -> String {
-    format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
-}
+use std::time::Duration;
+use tui_common::{Tmux, shell_quote, tmux_available};
 
 #[test]
 fn prompt_to_run_accept_export_and_quit() {
@@ -85,9 +20,7 @@ fn prompt_to_run_accept_export_and_quit() {
     }
     let home = tempfile::tempdir().expect("temp home");
     let work = tempfile::tempdir().expect("temp work dir");
-    let tmux = Tmux {
-        socket: format!("icmpg-e2e-{}", std::process::id()),
-    };
+    let tmux = Tmux::new("e2e");
     let launch = |marker: &str| {
         format!(
             "env ICMPG_HOME={} TERM=xterm-256color {}; echo {marker}-$?; sleep 600",

@@ -250,10 +250,10 @@ fn arrows_orbit_and_plus_minus_zoom() {
     press(&mut state, KeyCode::Right, KeyModifiers::NONE);
     assert!((state.preview.camera.yaw - start.yaw).abs() < 1e-5);
     key(&mut state, '+');
-    assert!(state.preview.camera.distance < start.distance);
+    assert!(state.preview.zoom < 1.0);
     key(&mut state, '-');
     key(&mut state, '-');
-    assert!(state.preview.camera.distance > start.distance);
+    assert!(state.preview.zoom > 1.0);
 }
 
 #[test]
@@ -352,18 +352,21 @@ fn o_lists_sessions_and_enter_opens_one() {
     assert_eq!(key(&mut state, 'o'), vec![Effect::ListSessions]);
     update(
         &mut state,
-        Action::SessionsListed(vec![
-            SessionEntry {
-                id: "a".into(),
-                prompt: "he waves".into(),
-                finished: true,
-            },
-            SessionEntry {
-                id: "b".into(),
-                prompt: "he runs".into(),
-                finished: false,
-            },
-        ]),
+        Action::SessionsListed {
+            sessions: vec![
+                SessionEntry {
+                    id: "a".into(),
+                    prompt: "he waves".into(),
+                    finished: true,
+                },
+                SessionEntry {
+                    id: "b".into(),
+                    prompt: "he runs".into(),
+                    finished: false,
+                },
+            ],
+            unreadable: Vec::new(),
+        },
     );
     key(&mut state, 'j');
     assert_eq!(

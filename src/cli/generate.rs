@@ -302,7 +302,7 @@ fn show(bar: &ProgressBar, event: &Event) {
         Event::StepStarted { segment, step } => {
             bar.set_message(format!("segment {} step {}", segment + 1, step + 1))
         }
-        Event::StepSelected { tokens, .. } => bar.inc(tokens.len() as u64),
+        Event::StepSelected { record, .. } => bar.inc(record.tokens.len() as u64),
         Event::Warning(w) => bar.println(format!("warning: {w}")),
         _ => {}
     }

@@ -83,6 +83,8 @@ struct Rolled {
     decode: DecodeState,
     /// The body after it; `None` when the rollout was rejected.
     end: Option<SimState>,
+    /// What the simulated body did, for the step's event.
+    simulated: Option<Motion>,
 }
 
 /// Finished work coming back to the loop.
@@ -112,6 +114,9 @@ struct Driver {
     done_rx: mpsc::UnboundedReceiver<Done>,
     in_flight: usize,
     save_warned: bool,
+    /// The committed candidate's simulated motion, until its `StepSelected`
+    /// goes out.
+    committed_simulation: Option<Motion>,
 }
 
 impl Driver {
@@ -133,6 +138,7 @@ impl Driver {
             done_rx,
             in_flight: 0,
             save_warned: false,
+            committed_simulation: None,
         }
     }
 
@@ -172,7 +178,12 @@ impl Driver {
     /// Carry out one effect; `false` when the run must end.
     async fn apply(&mut self, effect: Effect, machine: &Machine) -> bool {
         match effect {
-            Effect::Emit(event) => return self.events.send(event).await.is_ok(),
+            Effect::Emit(mut event) => {
+                if let Event::StepSelected { simulated, .. } = &mut event {
+                    *simulated = self.committed_simulation.take();
+                }
+                return self.events.send(event).await.is_ok();
+            }
             Effect::SaveSession(s) => self.save(&s).await,
             Effect::Stop => return false,
             Effect::Commit { roll, index } => self.commit(roll, index),
@@ -360,6 +371,7 @@ impl Driver {
             .remove(&roll)
             .and_then(|mut r| (index < r.len()).then(|| r.swap_remove(index)));
         if let Some(r) = chosen {
+            self.committed_simulation = r.simulated;
             // A candidate the simulator rejected leaves no end state: the
             // body starts again at rest in the candidate's last pose.
             let sim = match r.end {
@@ -424,6 +436,7 @@ fn decode_and_roll(
                     motion,
                     decode,
                     end: Some(r.end),
+                    simulated: Some(r.simulated),
                 };
                 (rolled, Ok(outcome))
             }
@@ -433,6 +446,7 @@ fn decode_and_roll(
                     motion,
                     decode,
                     end: None,
+                    simulated: None,
                 };
                 (rolled, Err(e.to_string()))
             }

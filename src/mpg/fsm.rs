@@ -527,6 +527,7 @@ impl Machine {
                     r_total: 0.0,
                     in_top_k: false,
                     rejected: None,
+                    fell: false,
                 })
                 .collect();
         }
@@ -563,6 +564,7 @@ impl Machine {
                 Ok(o) if o.r_phy.is_finite() => {
                     c.r_phy = o.r_phy.clamp(0.0, 1.0);
                     c.r_total = c.r_phy;
+                    c.fell = o.fell;
                     work.fell[i] = o.fell;
                 }
                 Ok(_) => c.rejected = Some("non-finite physical reward".into()),
@@ -738,13 +740,14 @@ impl Machine {
             return;
         };
         let state = &mut self.session.segments[work.segment];
-        state.steps.push(StepRecord {
+        let record = StepRecord {
             tokens: choice.candidate.tokens.clone(),
             r_phy: choice.candidate.r_phy,
             r_sem: choice.candidate.r_sem,
             fell: choice.fell,
             retriggers: work.attempt,
-        });
+        };
+        state.steps.push(record.clone());
         state.flagged |= flagged;
         out.push(Effect::Commit {
             roll: choice.roll,
@@ -756,19 +759,22 @@ impl Machine {
                 segment: work.segment,
                 step: work.step,
                 chosen: choice.index,
-                tokens: choice.candidate.tokens,
+                record,
+                candidate: choice.candidate,
+                flagged,
+                // The driver fills it: the machine never sees motion.
+                simulated: None,
             },
         );
         if state.is_complete() {
             if state.status != SegmentStatus::Accepted {
                 state.status = SegmentStatus::Done;
             }
-            let flagged = state.flagged;
             Self::emit(
                 out,
                 Event::SegmentDone {
                     segment: work.segment,
-                    flagged,
+                    state: state.clone(),
                 },
             );
         }
@@ -1216,7 +1222,9 @@ mod tests {
             .events()
             .into_iter()
             .filter_map(|e| match e {
-                Event::StepSelected { chosen, tokens, .. } => Some((*chosen, tokens.clone())),
+                Event::StepSelected { chosen, record, .. } => {
+                    Some((*chosen, record.tokens.clone()))
+                }
                 _ => None,
             })
             .collect();

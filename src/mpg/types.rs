@@ -2,6 +2,7 @@
 
 use super::MpgSettings;
 use crate::llm::{Segment, SegmentDetail};
+use crate::motion::Motion;
 use crate::tokens::Token;
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +20,9 @@ pub struct Candidate {
     pub in_top_k: bool,
     /// Why it was dropped before selection (its rollout was rejected).
     pub rejected: Option<String>,
+    /// The simulated body fell while tracking it.
+    #[serde(default)]
+    pub fell: bool,
 }
 
 /// Where a segment stands.
@@ -149,11 +153,21 @@ pub enum Event {
         index: usize,
         candidate: Candidate,
     },
+    /// A step is decided: what the session now holds for it.
     StepSelected {
         segment: usize,
         step: usize,
         chosen: usize,
-        tokens: Vec<Token>,
+        /// The step as saved (tokens, R_phy, R_sem, fell, re-triggers).
+        record: StepRecord,
+        /// The chosen candidate as scored; `rejected` says why when the
+        /// simulator refused it and it was kept unsimulated.
+        candidate: Candidate,
+        /// Kept after the re-triggers ran out, below epsilon or unsimulated.
+        flagged: bool,
+        /// What the simulated body did over the step; `None` when its
+        /// rollout was rejected.
+        simulated: Option<Motion>,
     },
     Retriggered {
         segment: usize,
@@ -161,9 +175,10 @@ pub enum Event {
         attempt: usize,
         reason: String,
     },
+    /// A segment has all its frames: its state as the session holds it.
     SegmentDone {
         segment: usize,
-        flagged: bool,
+        state: SegmentState,
     },
     /// Every segment is done; more commands may still regenerate some.
     /// `session` is the state as saved, tokens included.

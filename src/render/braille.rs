@@ -10,44 +10,70 @@ use ratatui::layout::Rect;
 use ratatui::style::Color;
 use ratatui::symbols::Marker;
 use ratatui::widgets::Widget;
-use ratatui::widgets::canvas::{Canvas, Circle, Context, Line};
+use ratatui::widgets::canvas::{Canvas, Circle, Context, Line, Points};
 
 /// The colours of the preview.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Palette {
+    /// The body's centre line and right limbs.
     pub skeleton: Color,
+    /// The body's left limbs, so the sides can be told apart.
+    pub left: Color,
     pub candidate: Color,
+    /// The simulated body over the kinematic target.
+    pub physics: Color,
     pub shadow: Color,
     pub grid: Color,
 }
 
-/// Ground grid half-size and spacing, metres.
-const GRID_HALF: f32 = 2.0;
+/// Ground dots: half-size of the patch and spacing, metres.
+const GRID_HALF: f32 = 3.0;
 const GRID_STEP: f32 = 1.0;
 /// Head circle radius, metres.
 const HEAD_RADIUS: f32 = 0.1;
+/// Share of the view's height a standing body spans at the default zoom.
+const FILL: f32 = 0.8;
+/// Height of the framed box for a body shorter than this, metres (so a
+/// crouch does not zoom in).
+const MIN_FRAMED_HEIGHT: f32 = 1.7;
 
-/// One frame of the preview: the chosen pose and, drawn over it in another
-/// colour, the highlighted candidate's pose.
+/// One frame of the preview: the chosen pose, the highlighted candidate's
+/// and the simulated body's poses drawn over it in their own colours.
 #[derive(Debug, Clone, Copy)]
 pub struct SkeletonCanvas<'a> {
     pub pose: Option<&'a JointPositions>,
     pub candidate: Option<&'a JointPositions>,
+    pub physics: Option<&'a JointPositions>,
+    /// Direction and lens; where it stands comes from the pose and `zoom`.
     pub camera: Camera,
+    /// 1 frames a standing body at `FILL` of the height; 2 is twice as far.
+    pub zoom: f32,
     pub palette: Palette,
 }
 
 impl SkeletonCanvas<'_> {
-    /// The camera looking at the pelvis of whichever pose is shown, so the
-    /// body stays centred while it walks.
-    fn framed_camera(&self) -> Camera {
-        let mut camera = self.camera;
-        if let Some(p) = self.pose.or(self.candidate) {
-            let pelvis = p[joint::PELVIS];
-            camera.target = Vec3::new(pelvis.x, camera.target.y, pelvis.z);
+    /// The camera following the root of whichever pose is shown (the
+    /// ground slides under the body) and far enough back for the body to
+    /// fill most of the height.
+    pub fn framed_camera(&self) -> Camera {
+        match self.pose.or(self.candidate).or(self.physics) {
+            Some(p) => frame_body(&self.camera, p, self.zoom),
+            None => self.camera,
         }
-        camera
     }
+}
+
+/// `camera` aimed at `pose`: centred on its root over the ground, backed off
+/// so its height (floor to head) fills `FILL` of the view, times `zoom`.
+pub fn frame_body(camera: &Camera, pose: &JointPositions, zoom: f32) -> Camera {
+    let pelvis = pose[joint::PELVIS];
+    let top = pose.iter().map(|j| j.y).fold(0.0f32, f32::max) + HEAD_RADIUS;
+    let height = top.max(MIN_FRAMED_HEIGHT);
+    let mut framed = *camera;
+    framed.target = Vec3::new(pelvis.x, height * 0.5, pelvis.z);
+    let fit = 0.5 * height / FILL / (camera.fov * 0.5).tan();
+    framed.distance = fit * zoom;
+    framed
 }
 
 impl Widget for SkeletonCanvas<'_> {
@@ -66,20 +92,45 @@ impl Widget for SkeletonCanvas<'_> {
             .paint(|ctx| {
                 draw_grid(ctx, &camera, self.palette.grid);
                 ctx.layer();
-                for pose in [self.pose, self.candidate].into_iter().flatten() {
-                    draw_bones(ctx, &camera, &shadow_of(pose), self.palette.shadow);
+                if let Some(pose) = self.pose.or(self.candidate) {
+                    draw_bones(ctx, &camera, &shadow_of(pose), |_| self.palette.shadow);
                 }
                 ctx.layer();
                 if let Some(pose) = self.pose {
-                    draw_body(ctx, &camera, pose, self.palette.skeleton);
+                    draw_body(ctx, &camera, pose, |j| {
+                        if is_left(j) {
+                            self.palette.left
+                        } else {
+                            self.palette.skeleton
+                        }
+                    });
                 }
                 if let Some(candidate) = self.candidate {
                     ctx.layer();
-                    draw_body(ctx, &camera, candidate, self.palette.candidate);
+                    draw_body(ctx, &camera, candidate, |_| self.palette.candidate);
+                }
+                if let Some(physics) = self.physics {
+                    ctx.layer();
+                    draw_body(ctx, &camera, physics, |_| self.palette.physics);
                 }
             })
             .render(area, buf);
     }
+}
+
+/// Joints of the body's left side (their bones are drawn in `left`).
+fn is_left(j: usize) -> bool {
+    matches!(
+        j,
+        joint::L_HIP
+            | joint::L_KNEE
+            | joint::L_ANKLE
+            | joint::L_FOOT
+            | joint::L_COLLAR
+            | joint::L_SHOULDER
+            | joint::L_ELBOW
+            | joint::L_WRIST
+    )
 }
 
 /// The pose flattened onto the ground (light from straight above).
@@ -104,46 +155,47 @@ fn segment(ctx: &mut Context, camera: &Camera, a: Vec3, b: Vec3, color: Color) {
 }
 
 fn draw_grid(ctx: &mut Context, camera: &Camera, color: Color) {
-    // The grid is fixed to the world, snapped around the camera's target, so
-    // walking shows as the floor sliding by.
+    // Single dots where the metre lines cross, fixed to the world and
+    // snapped around the camera's target: walking shows as the floor
+    // sliding by, and the floor never outweighs the body.
     let cx = (camera.target.x / GRID_STEP).round() * GRID_STEP;
     let cz = (camera.target.z / GRID_STEP).round() * GRID_STEP;
-    let lines = (2.0 * GRID_HALF / GRID_STEP).round() as i32;
-    for i in 0..=lines {
-        let offset = -GRID_HALF + i as f32 * GRID_STEP;
-        // Short pieces, so a line passing behind the camera loses only
-        // the pieces that are behind it.
-        for piece in 0..lines {
-            let t0 = -GRID_HALF + piece as f32 * GRID_STEP;
-            let t1 = t0 + GRID_STEP;
-            segment(
-                ctx,
-                camera,
-                Vec3::new(cx + offset, 0.0, cz + t0),
-                Vec3::new(cx + offset, 0.0, cz + t1),
-                color,
-            );
-            segment(
-                ctx,
-                camera,
-                Vec3::new(cx + t0, 0.0, cz + offset),
-                Vec3::new(cx + t1, 0.0, cz + offset),
-                color,
-            );
+    let n = (GRID_HALF / GRID_STEP).round() as i32;
+    let mut coords = Vec::with_capacity(((2 * n + 1) * (2 * n + 1)) as usize);
+    for i in -n..=n {
+        for k in -n..=n {
+            let p = Vec3::new(cx + i as f32 * GRID_STEP, 0.0, cz + k as f32 * GRID_STEP);
+            if let Some(q) = camera.project(p) {
+                coords.push((f64::from(q.x), f64::from(q.y)));
+            }
         }
     }
+    ctx.draw(&Points {
+        coords: &coords,
+        color,
+    });
 }
 
-fn draw_bones(ctx: &mut Context, camera: &Camera, pose: &JointPositions, color: Color) {
+fn draw_bones(
+    ctx: &mut Context,
+    camera: &Camera,
+    pose: &JointPositions,
+    colour: impl Fn(usize) -> Color,
+) {
     for j in 1..JOINTS {
         if let Some(parent) = PARENTS[j] {
-            segment(ctx, camera, pose[parent], pose[j], color);
+            segment(ctx, camera, pose[parent], pose[j], colour(j));
         }
     }
 }
 
-fn draw_body(ctx: &mut Context, camera: &Camera, pose: &JointPositions, color: Color) {
-    draw_bones(ctx, camera, pose, color);
+fn draw_body(
+    ctx: &mut Context,
+    camera: &Camera,
+    pose: &JointPositions,
+    colour: impl Fn(usize) -> Color,
+) {
+    draw_bones(ctx, camera, pose, &colour);
     let head = pose[joint::HEAD];
     if let Some(p) = camera.project(head) {
         let radius = HEAD_RADIUS / (p.depth * (camera.fov * 0.5).tan());
@@ -151,7 +203,7 @@ fn draw_body(ctx: &mut Context, camera: &Camera, pose: &JointPositions, color: C
             f64::from(p.x),
             f64::from(p.y),
             f64::from(radius),
-            color,
+            colour(joint::HEAD),
         ));
     }
 }
@@ -163,7 +215,9 @@ mod tests {
 
     const PALETTE: Palette = Palette {
         skeleton: Color::White,
+        left: Color::Cyan,
         candidate: Color::Red,
+        physics: Color::Magenta,
         shadow: Color::DarkGray,
         grid: Color::Blue,
     };
@@ -196,6 +250,8 @@ mod tests {
             SkeletonCanvas {
                 pose: Some(&pose),
                 candidate: None,
+                physics: None,
+                zoom: 1.0,
                 camera: Camera::default(),
                 palette: PALETTE,
             },
@@ -228,6 +284,8 @@ mod tests {
             SkeletonCanvas {
                 pose: Some(&pose),
                 candidate: Some(&lifted),
+                physics: None,
+                zoom: 1.0,
                 camera,
                 palette: PALETTE,
             },
@@ -241,6 +299,8 @@ mod tests {
             SkeletonCanvas {
                 pose: Some(&pose),
                 candidate: None,
+                physics: None,
+                zoom: 1.0,
                 camera: side,
                 palette: PALETTE,
             },
@@ -259,6 +319,8 @@ mod tests {
             SkeletonCanvas {
                 pose: None,
                 candidate: None,
+                physics: None,
+                zoom: 1.0,
                 camera: Camera::default(),
                 palette: PALETTE,
             },
@@ -271,6 +333,8 @@ mod tests {
         SkeletonCanvas {
             pose: None,
             candidate: None,
+            physics: None,
+            zoom: 1.0,
             camera: Camera::default(),
             palette: PALETTE,
         }

@@ -68,11 +68,6 @@ impl Camera {
     pub fn orbit(&mut self, radians: f32) {
         self.yaw = (self.yaw + radians).rem_euclid(std::f32::consts::TAU);
     }
-
-    /// Zoom by a factor (below 1 moves closer), within sensible limits.
-    pub fn zoom(&mut self, factor: f32) {
-        self.distance = (self.distance * factor).clamp(1.0, 30.0);
-    }
 }
 
 #[cfg(test)]

@@ -15,6 +15,13 @@ pub enum KeyCommand {
     Edit,
     Prompt,
     Play,
+    FrameBack,
+    FrameForward,
+    SegmentBack,
+    SegmentForward,
+    Slower,
+    Faster,
+    Physics,
     Up,
     Down,
     OrbitLeft,
@@ -39,6 +46,13 @@ impl KeyCommand {
         KeyCommand::Edit,
         KeyCommand::Prompt,
         KeyCommand::Play,
+        KeyCommand::FrameBack,
+        KeyCommand::FrameForward,
+        KeyCommand::SegmentBack,
+        KeyCommand::SegmentForward,
+        KeyCommand::Slower,
+        KeyCommand::Faster,
+        KeyCommand::Physics,
         KeyCommand::Up,
         KeyCommand::Down,
         KeyCommand::OrbitLeft,
@@ -64,6 +78,13 @@ impl KeyCommand {
             KeyCommand::Edit => "edit",
             KeyCommand::Prompt => "prompt",
             KeyCommand::Play => "play",
+            KeyCommand::FrameBack => "frame_back",
+            KeyCommand::FrameForward => "frame_forward",
+            KeyCommand::SegmentBack => "segment_back",
+            KeyCommand::SegmentForward => "segment_forward",
+            KeyCommand::Slower => "slower",
+            KeyCommand::Faster => "faster",
+            KeyCommand::Physics => "physics",
             KeyCommand::Up => "up",
             KeyCommand::Down => "down",
             KeyCommand::OrbitLeft => "orbit_left",
@@ -94,6 +115,13 @@ impl KeyCommand {
             KeyCommand::Edit => "edit the selected segment's text",
             KeyCommand::Prompt => "go to the prompt editor",
             KeyCommand::Play => "play / pause the preview",
+            KeyCommand::FrameBack => "pause, one frame back",
+            KeyCommand::FrameForward => "pause, one frame on",
+            KeyCommand::SegmentBack => "previous segment in the preview",
+            KeyCommand::SegmentForward => "next segment in the preview",
+            KeyCommand::Slower => "half the playback speed",
+            KeyCommand::Faster => "twice the playback speed",
+            KeyCommand::Physics => "simulated body over the target",
             KeyCommand::Up => "previous segment or candidate",
             KeyCommand::Down => "next segment or candidate",
             KeyCommand::OrbitLeft => "orbit the camera left",
@@ -136,7 +164,7 @@ pub enum Action {
     /// A saved session opened for viewing and export.
     SessionLoaded(Box<crate::mpg::Session>),
     /// The parts loaded: the names the status line shows.
-    BackendReady(crate::tui::app::Backend),
+    BackendReady(Backend),
     /// The motion chosen so far, decoded, for the preview.
     PreviewMotion(Motion),
     /// The highlighted candidate decoded after the chosen prefix.
@@ -152,9 +180,21 @@ pub enum Action {
     Saved {
         path: PathBuf,
     },
-    SessionsListed(Vec<SessionEntry>),
+    /// The saved sessions, and the files that could not be read (with why).
+    SessionsListed {
+        sessions: Vec<SessionEntry>,
+        unreadable: Vec<String>,
+    },
     /// An effect failed; shown in the status line and the log.
     EffectFailed(String),
+}
+
+/// The names of the loaded parts, as the status line shows them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Backend {
+    pub planner: String,
+    pub generator: String,
+    pub model: String,
 }
 
 /// A saved session as the open dialog lists it.

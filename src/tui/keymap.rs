@@ -255,6 +255,10 @@ pub fn translate(keymap: &Keymap, state: &State, key: KeyEvent) -> Option<Action
                 _ => Some(Action::Cancel),
             }
         }
+        Overlay::ConfirmOpen { .. } => match key.code {
+            KeyCode::Enter | KeyCode::Char('y') => Some(Action::Confirm),
+            _ => Some(Action::Cancel),
+        },
         Overlay::Export(_) | Overlay::Edit { .. } => {
             if key.code == KeyCode::Enter {
                 return Some(Action::Confirm);

@@ -33,9 +33,12 @@ pub struct TuiSettings {
     pub theme: String,
     /// Preview frame rate and redraw ceiling.
     pub fps: u32,
-    /// `auto`: sixel, kitty or iTerm2 graphics when the terminal answers
-    /// the query, braille otherwise; `braille`: always braille; `image`:
-    /// always an image (half blocks where there is no graphics protocol).
+    /// `auto`: sixel, kitty or iTerm2 graphics when the environment names a
+    /// terminal that has them (TERM, TERM_PROGRAM, KITTY_WINDOW_ID, ...),
+    /// braille otherwise; `braille`: always braille; `image`: an image
+    /// (half blocks where no protocol is known); `sixel`, `kitty`, `iterm2`:
+    /// that protocol, for terminals the environment does not give away
+    /// (e.g. `xterm -ti vt340`).
     pub preview: PreviewMode,
     /// Key overrides: command name (as in `assets/keymap.toml`) to key list,
     /// e.g. `accept = ["a", "Ctrl+a"]`.
@@ -61,6 +64,9 @@ pub enum PreviewMode {
     Auto,
     Braille,
     Image,
+    Sixel,
+    Kitty,
+    Iterm2,
 }
 
 /// Everything that can go wrong setting the UI up; nothing after setup is
@@ -73,6 +79,4 @@ pub enum TuiError {
     Theme(#[from] theme::ThemeError),
     #[error("terminal: {0}")]
     Terminal(#[from] std::io::Error),
-    #[error("{0}")]
-    Save(String),
 }

@@ -8,16 +8,16 @@ use crate::io::bvh::{BvhWriteOptions, write_bvh};
 use crate::motion::{Motion, TOOL_FPS};
 use crate::mpg::{Command, Engine, EngineHandle, Event, Parts, Session};
 use crate::tokens::Token;
-use crate::tui::action::{Action, Effect, ExportFormat, SessionEntry};
-use crate::tui::app::{Backend, State};
+use crate::tui::action::{Action, Backend, Effect, ExportFormat, SessionEntry};
+use crate::tui::app::State;
 use crate::tui::keymap::{Keymap, translate};
 use crate::tui::terminal::{self, Screen};
 use crate::tui::theme::Theme;
 use crate::tui::view::{ViewContext, draw};
-use crate::tui::{PreviewMode, TuiError, update};
+use crate::tui::{TuiError, update};
 use crossterm::event::{Event as TermEvent, EventStream};
 use futures_util::StreamExt;
-use ratatui_image::picker::{Picker, ProtocolType};
+use ratatui_image::picker::Picker;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -47,9 +47,9 @@ pub fn run(config: Config, options: RunOptions) -> Result<(), TuiError> {
         .enable_all()
         .build()?;
     let mut screen = terminal::setup()?;
-    // The graphics query reads the terminal's answer from stdin, so it must
-    // come before the input stream starts.
-    let picker = image_picker(config.tui.preview);
+    // Found from the environment: a query would wait on terminals that never
+    // answer and read the keys typed meanwhile.
+    let picker = terminal::image_picker(config.tui.preview);
     let mut state = State::new(
         config.mpg.clone(),
         Backend::default(),
@@ -58,61 +58,45 @@ pub fn run(config: Config, options: RunOptions) -> Result<(), TuiError> {
     if let Some(prompt) = &options.prompt {
         state.prompt = crate::tui::app::prompt_editor(prompt);
     }
-    // The state lives out here so that a panic in the loop still leaves it
-    // to save.
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        runtime.block_on(event_loop(
-            &mut screen,
-            &mut state,
-            config,
-            Look {
-                keymap,
-                theme,
-                picker,
-            },
-        ))
-    }));
+    let outcome = runtime.block_on(event_loop(
+        &mut screen,
+        &mut state,
+        config,
+        Look {
+            keymap,
+            theme,
+            picker,
+        },
+    ));
     terminal::restore();
-    // The engine's tasks may still be finishing a step; they do not get to
-    // hold the process open, nor to save after the UI does.
+    // Whatever the engine's tasks still hold (a rollout in flight) may not
+    // keep the process open: the engine saved before it stopped.
     runtime.shutdown_timeout(Duration::from_millis(200));
-    let saved = save_on_exit(&state);
-    match outcome {
-        Ok(result) => result.and(saved.map_err(TuiError::Save)),
-        Err(panic) => {
-            if let Err(err) = saved {
-                eprintln!("{err}");
-            }
-            std::panic::resume_unwind(panic)
-        }
-    }
+    outcome
 }
 
-/// Saves the session as the screen last showed it (accepted marks
-/// included), over the engine's autosave of the same id.
-fn save_on_exit(state: &State) -> Result<(), String> {
-    if state.run_prompt.is_none() || state.segments.is_empty() {
-        return Ok(());
-    }
-    let mut session = current_session(state);
-    if state.session.is_none() {
-        // Mid-run: the engine's autosave holds the id, dates and backends.
-        let Some(id) = &state.session_id else {
-            return Ok(());
-        };
-        if let Ok(autosaved) = crate::mpg::session::load(id) {
-            session = Session {
-                cot: session.cot,
-                segments: session.segments,
-                ..autosaved
-            };
-        } else {
-            session.id = id.clone();
-        }
-    }
-    crate::mpg::session::save(&session)
-        .map(|_| ())
-        .map_err(|e| format!("could not save the session on exit: {e}"))
+/// How long quitting waits for the engine to save and stop.
+const STOP_WAIT: Duration = Duration::from_secs(3);
+
+/// Asks the engine to stop and save, and waits until it has: its event
+/// channel closes once the save after the cancel is written. `false` when
+/// it did not stop within `STOP_WAIT`.
+pub async fn stop_engine(mut handle: EngineHandle) -> bool {
+    let stopped = async {
+        // A closed command channel means the engine has already ended.
+        let _ = handle.commands.send(Command::Cancel).await;
+        while handle.events.recv().await.is_some() {}
+    };
+    tokio::time::timeout(STOP_WAIT, stopped).await.is_ok()
+}
+
+/// Why an effect could not be carried out (shown in the status line).
+#[derive(Debug, thiserror::Error)]
+enum EffectError {
+    #[error(transparent)]
+    Session(#[from] crate::mpg::session::SessionError),
+    #[error("{0}")]
+    Export(String),
 }
 
 /// What the background work reports to the loop besides actions.
@@ -149,18 +133,6 @@ struct Look {
     keymap: Keymap,
     theme: Theme,
     picker: Option<Picker>,
-}
-
-fn image_picker(mode: PreviewMode) -> Option<Picker> {
-    match mode {
-        PreviewMode::Braille => None,
-        PreviewMode::Auto => Picker::from_query_stdio()
-            .ok()
-            .filter(|p| p.protocol_type() != ProtocolType::Halfblocks),
-        PreviewMode::Image => {
-            Some(Picker::from_query_stdio().unwrap_or_else(|_| Picker::halfblocks()))
-        }
-    }
 }
 
 async fn event_loop(
@@ -211,8 +183,8 @@ async fn event_loop(
                 Some(Err(err)) => return Err(TuiError::Terminal(err)),
                 None => break,
             },
-            _ = sigterm.recv() => quit_now(&mut lp, state),
-            _ = sigint.recv() => quit_now(&mut lp, state),
+            _ = sigterm.recv() => quit_now(state),
+            _ = sigint.recv() => quit_now(state),
             Some(report) = report_rx.recv() => {
                 match report {
                     Report::Action(action) => apply(&mut lp, state, action),
@@ -279,8 +251,13 @@ async fn event_loop(
             },
         }
     }
-    if let Some(handle) = lp.engine.take() {
-        let _ = handle.commands.try_send(Command::Cancel);
+    if let Some(handle) = lp.engine.take()
+        && !stop_engine(handle).await
+    {
+        eprintln!(
+            "icmpg: the engine did not stop within {} s; its last autosave is what the session holds",
+            STOP_WAIT.as_secs()
+        );
     }
     Ok(())
 }
@@ -294,11 +271,9 @@ fn signals() -> std::io::Result<(tokio::signal::unix::Signal, tokio::signal::uni
     ))
 }
 
-fn quit_now(lp: &mut Loop, state: &mut State) {
+/// A signal quits without asking; the loop's end stops the engine.
+fn quit_now(state: &mut State) {
     state.quit = true;
-    if let Some(handle) = lp.engine.take() {
-        let _ = handle.commands.try_send(Command::Cancel);
-    }
 }
 
 async fn next_engine_event(engine: &mut Option<EngineHandle>) -> Option<Event> {
@@ -335,10 +310,10 @@ fn refresh_preview(lp: &mut Loop, state: &State) {
 }
 
 /// Runs `work` on the blocking pool and reports its action (or its error).
-fn background(lp: &Loop, work: impl FnOnce() -> Result<Action, String> + Send + 'static) {
+fn background(lp: &Loop, work: impl FnOnce() -> Result<Action, EffectError> + Send + 'static) {
     let reports = lp.reports.clone();
     tokio::task::spawn_blocking(move || {
-        let action = work().unwrap_or_else(Action::EffectFailed);
+        let action = work().unwrap_or_else(|e| Action::EffectFailed(e.to_string()));
         let _ = reports.send(Report::Action(action));
     });
 }
@@ -417,22 +392,22 @@ fn perform(lp: &mut Loop, state: &mut State, effect: Effect) {
             let session = current_session(state);
             let export = lp.config.export.clone();
             background(lp, move || {
-                write_export(&parts, &session, format, &path, &export)?;
+                write_export(&parts, &session, format, &path, &export)
+                    .map_err(EffectError::Export)?;
                 Ok(Action::Exported { path })
             });
         }
         Effect::Save => {
             let session = current_session(state);
             background(lp, move || {
-                let path = crate::mpg::session::save(&session).map_err(|e| e.to_string())?;
+                let path = crate::mpg::session::save(&session)?;
                 Ok(Action::Saved { path })
             });
         }
         Effect::ListSessions => background(lp, || {
-            let (infos, broken) = crate::mpg::session::list().map_err(|e| e.to_string())?;
-            let _ = broken;
-            Ok(Action::SessionsListed(
-                infos
+            let (infos, broken) = crate::mpg::session::list()?;
+            Ok(Action::SessionsListed {
+                sessions: infos
                     .into_iter()
                     .map(|i| SessionEntry {
                         id: i.id,
@@ -440,17 +415,22 @@ fn perform(lp: &mut Loop, state: &mut State, effect: Effect) {
                         finished: i.finished,
                     })
                     .collect(),
-            ))
+                unreadable: broken.iter().map(ToString::to_string).collect(),
+            })
         }),
-        Effect::Open { id } => background(lp, move || {
-            let session = crate::mpg::session::load(&id).map_err(|e| e.to_string())?;
-            Ok(Action::SessionLoaded(Box::new(session)))
-        }),
-        Effect::Quit => {
+        Effect::Open { id } => {
+            // The run on screen gives way (the user agreed): it saves first.
             if let Some(handle) = lp.engine.take() {
-                let _ = handle.commands.try_send(Command::Cancel);
+                tokio::spawn(stop_engine(handle));
             }
+            background(lp, move || {
+                let session = crate::mpg::session::load(&id)?;
+                Ok(Action::SessionLoaded(Box::new(session)))
+            })
         }
+        // `update` has set `state.quit`: the loop ends there and stops the
+        // engine on its way out.
+        Effect::Quit => {}
     }
 }
 
@@ -476,7 +456,7 @@ fn load_parts(lp: &mut Loop) {
 /// Ends the run in progress and starts `run`, once the parts are loaded.
 fn begin(lp: &mut Loop, state: &State, run: PendingRun) {
     if let Some(handle) = lp.engine.take() {
-        let _ = handle.commands.try_send(Command::Cancel);
+        tokio::spawn(stop_engine(handle));
     }
     lp.previewed.clear();
     if lp.parts.is_some() {

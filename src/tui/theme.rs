@@ -61,9 +61,12 @@ pub struct Theme {
     pub accepted: Color,
     pub rejected: Color,
     pub flagged: Color,
-    /// The preview.
+    /// The preview: the body (its left limbs in `skeleton_left`), the
+    /// highlighted candidate, the simulated body.
     pub skeleton: Color,
+    pub skeleton_left: Color,
     pub candidate: Color,
+    pub physics: Color,
     pub shadow: Color,
     pub grid: Color,
     pub playhead: Color,
@@ -91,7 +94,13 @@ struct ThemeFile {
     rejected: String,
     flagged: String,
     skeleton: String,
+    /// Newer keys: themes written before them fall back to `accent` and
+    /// `flagged`.
+    #[serde(default)]
+    skeleton_left: Option<String>,
     candidate: String,
+    #[serde(default)]
+    physics: Option<String>,
     shadow: String,
     grid: String,
     playhead: String,
@@ -165,7 +174,15 @@ impl Theme {
             rejected: colour("rejected", &file.rejected)?,
             flagged: colour("flagged", &file.flagged)?,
             skeleton: colour("skeleton", &file.skeleton)?,
+            skeleton_left: match &file.skeleton_left {
+                Some(v) => colour("skeleton_left", v)?,
+                None => colour("accent", &file.accent)?,
+            },
             candidate: colour("candidate", &file.candidate)?,
+            physics: match &file.physics {
+                Some(v) => colour("physics", v)?,
+                None => colour("flagged", &file.flagged)?,
+            },
             shadow: colour("shadow", &file.shadow)?,
             grid: colour("grid", &file.grid)?,
             playhead: colour("playhead", &file.playhead)?,

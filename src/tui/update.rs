@@ -1,7 +1,7 @@
 //! The one place the UI state changes: `update(&mut State, Action)`, pure,
 //! returning what the event loop must do.
 
-use crate::mpg::{Command, Event, SegmentState, SegmentStatus, StepRecord};
+use crate::mpg::{Command, Event, SegmentState, SegmentStatus};
 use crate::tui::action::{Action, Effect, ExportFormat, KeyCommand};
 use crate::tui::app::{
     ExportDialog, Level, Overlay, Panel, Phase, SegmentRow, State, StepView, prompt_editor,
@@ -131,10 +131,19 @@ pub fn update(state: &mut State, action: Action) -> Vec<Effect> {
             );
             Vec::new()
         }
-        Action::SessionsListed(list) => {
-            if let Overlay::Open { sessions, selected } = &mut state.overlay {
+        Action::SessionsListed {
+            sessions: list,
+            unreadable: broken,
+        } => {
+            if let Overlay::Open {
+                sessions,
+                unreadable,
+                selected,
+            } = &mut state.overlay
+            {
                 *selected = 0;
                 *sessions = Some(list);
+                *unreadable = broken;
             }
             Vec::new()
         }
@@ -175,6 +184,7 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
         Overlay::Open {
             sessions: Some(list),
             selected,
+            ..
         } => {
             match command {
                 KeyCommand::Up => *selected = selected.saturating_sub(1),
@@ -218,6 +228,34 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
             state.preview.playing = !state.preview.playing;
             Vec::new()
         }
+        KeyCommand::FrameBack => {
+            step_frames(state, -1);
+            Vec::new()
+        }
+        KeyCommand::FrameForward => {
+            step_frames(state, 1);
+            Vec::new()
+        }
+        KeyCommand::SegmentBack => {
+            jump_segment(state, -1);
+            Vec::new()
+        }
+        KeyCommand::SegmentForward => {
+            jump_segment(state, 1);
+            Vec::new()
+        }
+        KeyCommand::Slower => {
+            set_speed(state, 0.5);
+            Vec::new()
+        }
+        KeyCommand::Faster => {
+            set_speed(state, 2.0);
+            Vec::new()
+        }
+        KeyCommand::Physics => {
+            toggle_physics(state);
+            Vec::new()
+        }
         KeyCommand::Up => move_cursor(state, -1),
         KeyCommand::Down => move_cursor(state, 1),
         KeyCommand::OrbitLeft => {
@@ -229,11 +267,11 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
             Vec::new()
         }
         KeyCommand::ZoomIn => {
-            state.preview.camera.zoom(1.0 / ZOOM_STEP);
+            zoom(state, 1.0 / ZOOM_STEP);
             Vec::new()
         }
         KeyCommand::ZoomOut => {
-            state.preview.camera.zoom(ZOOM_STEP);
+            zoom(state, ZOOM_STEP);
             Vec::new()
         }
         KeyCommand::NextPanel => {
@@ -265,6 +303,7 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
         KeyCommand::Open => {
             state.overlay = Overlay::Open {
                 sessions: None,
+                unreadable: Vec::new(),
                 selected: 0,
             };
             vec![Effect::ListSessions]
@@ -286,6 +325,74 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
             }
         }
     }
+}
+
+/// Fastest and slowest playback.
+const SPEED_RANGE: (f32, f32) = (0.125, 4.0);
+
+/// Pauses and moves the playhead `delta` frames, wrapping around.
+fn step_frames(state: &mut State, delta: isize) {
+    let Some(motion) = state.preview.motion.as_ref().filter(|m| !m.is_empty()) else {
+        return;
+    };
+    let (len, fps) = (motion.len() as isize, motion.fps);
+    let at = state.playhead_frame().unwrap_or(0) as isize;
+    let frame = (at + delta).rem_euclid(len);
+    state.preview.playing = false;
+    // The middle of the frame, so rounding never lands on its neighbour.
+    state.preview.time = (frame as f32 + 0.5) / fps;
+}
+
+/// Moves the playhead to the start of the previous or next segment.
+fn jump_segment(state: &mut State, delta: isize) {
+    let Some(fps) = state.preview.motion.as_ref().map(|m| m.fps) else {
+        return;
+    };
+    let Some(frame) = state.playhead_frame() else {
+        return;
+    };
+    let starts: Vec<usize> = state
+        .segment_starts()
+        .into_iter()
+        .zip(&state.segments)
+        .filter(|(_, row)| row.segment.token_count() > 0)
+        .map(|(start, _)| start)
+        .collect();
+    // The segment under the playhead is the last one starting at or before it.
+    let current = starts.iter().rposition(|&s| s <= frame).unwrap_or(0);
+    let target = (current as isize + delta).clamp(0, starts.len() as isize - 1);
+    if let Some(&start) = starts.get(target as usize) {
+        state.preview.time = (start as f32 + 0.5) / fps;
+    }
+}
+
+/// Closest and farthest zoom, as multiples of the framing distance.
+const ZOOM_RANGE: (f32, f32) = (0.4, 8.0);
+
+fn zoom(state: &mut State, factor: f32) {
+    let (closest, farthest) = ZOOM_RANGE;
+    state.preview.zoom = (state.preview.zoom * factor).clamp(closest, farthest);
+}
+
+fn set_speed(state: &mut State, factor: f32) {
+    let (slowest, fastest) = SPEED_RANGE;
+    state.preview.speed = (state.preview.speed * factor).clamp(slowest, fastest);
+    state.message = Some((
+        Level::Info,
+        format!("Preview speed ×{}", state.preview.speed),
+    ));
+}
+
+fn toggle_physics(state: &mut State) {
+    state.preview.show_physics = !state.preview.show_physics;
+    let text = if !state.preview.show_physics {
+        "Physics overlay off".to_string()
+    } else if state.preview.simulated.is_empty() {
+        "Physics overlay on: no simulated step yet (opened sessions keep no simulation)".to_string()
+    } else {
+        "Physics overlay on: the simulated body in its own colour over the target".to_string()
+    };
+    state.message = Some((Level::Info, text));
 }
 
 fn nothing_yet(state: &mut State, what: &str) {
@@ -312,6 +419,7 @@ fn reset_run(state: &mut State, prompt: &str) {
     state.rewards.clear();
     state.preview.motion = None;
     state.preview.candidate = None;
+    state.preview.simulated.clear();
     state.preview.time = 0.0;
     state.run_started = Some(state.clock);
 }
@@ -533,12 +641,20 @@ fn on_confirm(state: &mut State) -> Vec<Effect> {
         Overlay::Open {
             sessions: Some(list),
             selected,
+            ..
         } => match list.get(selected) {
+            Some(entry) if state.phase.is_running() => {
+                state.overlay = Overlay::ConfirmOpen {
+                    id: entry.id.clone(),
+                };
+                Vec::new()
+            }
             Some(entry) => vec![Effect::Open {
                 id: entry.id.clone(),
             }],
             None => Vec::new(),
         },
+        Overlay::ConfirmOpen { id } => vec![Effect::Open { id }],
         Overlay::ConfirmQuit => quit(state),
         other => {
             state.overlay = other;
@@ -556,7 +672,7 @@ fn on_tick(state: &mut State, dt: f32) {
     if let Some(motion) = &state.preview.motion {
         let duration = motion.duration();
         state.preview.time = if duration > 0.0 {
-            (state.preview.time + dt) % duration
+            (state.preview.time + dt * state.preview.speed) % duration
         } else {
             0.0
         };
@@ -582,6 +698,16 @@ fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
             state.selected_segment = state
                 .selected_segment
                 .min(state.segments.len().saturating_sub(1));
+            // A re-plan drops steps: their simulation goes with them.
+            let kept: Vec<usize> = state
+                .segments
+                .iter()
+                .map(|r| r.segment.steps.len())
+                .collect();
+            state
+                .preview
+                .simulated
+                .retain(|(segment, step), _| kept.get(*segment).is_some_and(|n| step < n));
             if state.phase == Phase::Planning {
                 state.phase = Phase::Generating;
             }
@@ -637,33 +763,34 @@ fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
             segment,
             step,
             chosen,
-            tokens,
+            record,
+            candidate,
+            flagged,
+            simulated,
         } => {
-            let scored = state
+            if let Some(view) = state
                 .step
                 .as_mut()
                 .filter(|v| v.segment == segment && v.step == step)
-                .map(|v| {
-                    v.chosen = Some(chosen);
-                    (
-                        v.candidates.get(chosen).cloned().flatten(),
-                        v.retriggers.len(),
-                    )
-                });
-            let (candidate, retriggers) = scored.unwrap_or((None, 0));
-            let (r_phy, r_sem) = candidate.map(|c| (c.r_phy, c.r_sem)).unwrap_or((0.0, 0.0));
-            let beta = state.settings.beta;
+            {
+                view.chosen = Some((chosen, candidate));
+            }
+            state
+                .rewards
+                .push(record.r_phy + state.settings.beta * record.r_sem);
+            match simulated {
+                Some(motion) => {
+                    state.preview.simulated.insert((segment, step), motion);
+                }
+                None => {
+                    state.preview.simulated.remove(&(segment, step));
+                }
+            }
             if let Some(s) = segment_mut(state, segment) {
                 s.steps.truncate(step);
-                s.steps.push(StepRecord {
-                    tokens,
-                    r_phy,
-                    r_sem,
-                    fell: false,
-                    retriggers,
-                });
+                s.steps.push(record);
+                s.flagged |= flagged;
             }
-            state.rewards.push(r_phy + beta * r_sem);
             state.selected_candidate = chosen;
             state.unsaved = true;
             Vec::new()
@@ -693,22 +820,27 @@ fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
             );
             Vec::new()
         }
-        Event::SegmentDone { segment, flagged } => {
-            if let Some(s) = segment_mut(state, segment) {
-                if s.status != SegmentStatus::Accepted {
-                    s.status = SegmentStatus::Done;
+        Event::SegmentDone {
+            segment,
+            state: done,
+        } => {
+            if let Some(row) = state.segments.get_mut(segment) {
+                // Accepting is the user's mark; the rest is the engine's.
+                let accepted = row.segment.status == SegmentStatus::Accepted;
+                row.segment = done;
+                if accepted {
+                    row.segment.status = SegmentStatus::Accepted;
                 }
-                s.flagged = flagged;
-                let text = s.text.clone();
-                let note = if flagged {
-                    " (flagged: the words matched poorly; r regenerates it)"
-                } else {
-                    ""
-                };
-                state.log_line(
-                    Level::Info,
-                    format!("Segment {} done: {text}{note}", segment + 1),
-                );
+                let s = &row.segment;
+                let mut note = String::new();
+                if s.steps.iter().any(|st| st.fell) {
+                    note.push_str(" (the simulated body fell in it)");
+                }
+                if s.flagged {
+                    note.push_str(" (flagged: the words matched poorly; r regenerates it)");
+                }
+                let text = format!("Segment {} done: {}{note}", segment + 1, s.text);
+                state.log_line(Level::Info, text);
             }
             Vec::new()
         }

@@ -3,12 +3,18 @@
 #![allow(dead_code)]
 
 use icmpg::motion::Motion;
-use icmpg::mpg::{Backends, Candidate, Event, MpgSettings, SegmentState, Session, Summary};
+use icmpg::mpg::{
+    Backends, Candidate, Event, MpgSettings, SegmentState, SegmentStatus, Session, StepRecord,
+    Summary,
+};
 use icmpg::tui::app::Backend;
 use icmpg::tui::view::{ViewContext, draw};
 use icmpg::tui::{Action, Effect, Keymap, State, Theme, update};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
 
 pub fn new_state() -> State {
     let backend = Backend {
@@ -52,8 +58,51 @@ pub fn candidate(i: usize) -> Candidate {
         r_sem,
         r_total: r_phy + r_sem,
         in_top_k: i < 3,
-        rejected: (i == 9).then(|| "fell".to_string()),
+        rejected: (i == 9).then(|| "the rollout exploded".to_string()),
+        fell: i == 8,
     }
+}
+
+/// The engine's word that candidate `c` was kept for this step.
+pub fn selected(segment: usize, step: usize, chosen: usize, c: Candidate) -> Action {
+    selected_with(segment, step, chosen, c, false, None)
+}
+
+pub fn selected_with(
+    segment: usize,
+    step: usize,
+    chosen: usize,
+    c: Candidate,
+    fell: bool,
+    simulated: Option<Motion>,
+) -> Action {
+    Action::Engine(Event::StepSelected {
+        segment,
+        step,
+        chosen,
+        record: StepRecord {
+            tokens: c.tokens.clone(),
+            r_phy: c.r_phy,
+            r_sem: c.r_sem,
+            fell,
+            retriggers: 0,
+        },
+        candidate: c,
+        flagged: false,
+        simulated,
+    })
+}
+
+/// The engine's word that `segment` is done, with the state it holds:
+/// the steps `state` has recorded for it.
+pub fn segment_done(state: &State, segment: usize, flagged: bool) -> Action {
+    let mut done = state.segments[segment].segment.clone();
+    done.status = SegmentStatus::Done;
+    done.flagged = flagged;
+    Action::Engine(Event::SegmentDone {
+        segment,
+        state: done,
+    })
 }
 
 /// A run planned, typed and started: the planner has answered.
@@ -86,21 +135,14 @@ pub fn mid_step_state() -> State {
                 candidate: candidate(i),
             }));
         }
-        actions.push(Action::Engine(Event::StepSelected {
-            segment: 0,
-            step,
-            chosen: 1,
-            tokens: candidate(1).tokens,
-        }));
+        actions.push(selected(0, step, 1, candidate(1)));
         feed(&mut state, actions);
     }
+    let done = segment_done(&state, 0, false);
     feed(
         &mut state,
         [
-            Action::Engine(Event::SegmentDone {
-                segment: 0,
-                flagged: false,
-            }),
+            done,
             Action::Engine(Event::StepStarted {
                 segment: 1,
                 step: 0,
@@ -136,16 +178,8 @@ pub fn mid_step_state() -> State {
 
 pub fn finished_state() -> State {
     let mut state = mid_step_state();
-    let mut actions = vec![Action::Engine(Event::StepSelected {
-        segment: 1,
-        step: 0,
-        chosen: 0,
-        tokens: candidate(0).tokens,
-    })];
-    actions.push(Action::Engine(Event::SegmentDone {
-        segment: 1,
-        flagged: false,
-    }));
+    feed(&mut state, [selected(1, 0, 0, candidate(0))]);
+    let mut actions = vec![segment_done(&state, 1, false)];
     for step in 0..2 {
         actions.push(Action::Engine(Event::StepStarted { segment: 2, step }));
         actions.push(Action::Engine(Event::CandidateScored {
@@ -154,17 +188,10 @@ pub fn finished_state() -> State {
             index: 0,
             candidate: candidate(4),
         }));
-        actions.push(Action::Engine(Event::StepSelected {
-            segment: 2,
-            step,
-            chosen: 0,
-            tokens: candidate(4).tokens,
-        }));
+        actions.push(selected(2, step, 0, candidate(4)));
     }
-    actions.push(Action::Engine(Event::SegmentDone {
-        segment: 2,
-        flagged: true,
-    }));
+    feed(&mut state, actions);
+    let mut actions = vec![segment_done(&state, 2, true)];
     actions.push(Action::Engine(Event::Finished {
         summary: Summary {
             segments: 3,
@@ -195,6 +222,27 @@ pub fn session() -> Session {
     }
 }
 
+/// The screen's cells, colours included.
+pub fn render_buffer(state: &State, width: u16, height: u16) -> ratatui::buffer::Buffer {
+    let theme = Theme::default();
+    let keymap = Keymap::default();
+    let mut terminal = Terminal::new(TestBackend::new(width, height)).expect("test backend");
+    terminal
+        .draw(|frame| {
+            draw(
+                &ViewContext {
+                    state,
+                    theme: &theme,
+                    keymap: &keymap,
+                    picker: None,
+                },
+                frame,
+            )
+        })
+        .expect("draw");
+    terminal.backend().buffer().clone()
+}
+
 pub fn render(state: &State, width: u16, height: u16) -> String {
     let theme = Theme::default();
     let keymap = Keymap::default();
@@ -213,4 +261,78 @@ pub fn render(state: &State, width: u16, height: u16) -> String {
         })
         .expect("draw");
     terminal.backend().to_string()
+}
+
+/// A tmux server of our own, killed when the test ends however it ends.
+pub struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    /// A server named after the test and this process.
+    pub fn new(name: &str) -> Tmux {
+        Tmux {
+            socket: format!("icmpg-{name}-{}", std::process::id()),
+        }
+    }
+
+    pub fn run(&self, args: &[&str]) -> std::process::Output {
+        Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("tmux runs")
+    }
+
+    pub fn screen(&self) -> String {
+        String::from_utf8_lossy(&self.run(&["capture-pane", "-p", "-t", "e2e"]).stdout).into_owned()
+    }
+
+    pub fn keys(&self, keys: &[&str]) {
+        let mut args = vec!["send-keys", "-t", "e2e"];
+        args.extend_from_slice(keys);
+        assert!(self.run(&args).status.success(), "send-keys {keys:?}");
+    }
+
+    pub fn type_text(&self, text: &str) {
+        assert!(
+            self.run(&["send-keys", "-t", "e2e", "-l", text])
+                .status
+                .success()
+        );
+    }
+
+    /// Waits until the screen shows `text`; fails with the screen if it never does.
+    pub fn wait_for(&self, text: &str, timeout: Duration) -> String {
+        let start = Instant::now();
+        loop {
+            let screen = self.screen();
+            if screen.contains(text) {
+                return screen;
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "waited {timeout:?} for {text:?}; the screen shows:\n{screen}"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.run(&["kill-server"]);
+    }
+}
+
+pub fn tmux_available() -> bool {
+    Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+pub fn shell_quote(path: &Path) -> String {
+    format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
 }

@@ -1,5 +1,7 @@
-//! `icmpg bench tui`: the time to render one 160x48 frame of the UI in the
-//! middle of a real run (offline backend), median over many frames.
+//! `icmpg bench tui`: the time from launch to the first frame (the real
+//! binary in a 160x48 tmux pane), and the time to render one 160x48 frame
+//! in the middle of a real run (offline backend) with the physics overlay
+//! on, median over many frames.
 
 use crate::cli::GlobalArgs;
 use anyhow::Context;
@@ -10,8 +12,9 @@ use icmpg::tui::view::{ViewContext, draw};
 use icmpg::tui::{Action, Keymap, State, Theme, update};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use std::process::Command;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -20,6 +23,9 @@ pub struct Args {
     pub frames: usize,
     #[arg(long, default_value = "he walks forward, then jumps, then waves")]
     pub prompt: String,
+    /// Launches to time to the first frame (needs tmux; 0 skips).
+    #[arg(long, default_value_t = 5)]
+    pub launches: usize,
 }
 
 /// Stops feeding engine events once this many steps are chosen, leaving
@@ -27,6 +33,7 @@ pub struct Args {
 const STEPS_BEFORE_TIMING: usize = 3;
 
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
+    first_frame(global, args.launches)?;
     let config = &Config::load(global.config.as_deref()).context("loading the settings")?;
     let parts = Arc::new(Parts::from_config(config).context("loading the parts")?);
     let names = parts.backends();
@@ -73,6 +80,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         .collect();
     update(&mut state, Action::PreviewMotion(parts.decode(&tokens)));
     state.focus = Panel::Candidates;
+    update(&mut state, Action::Key(icmpg::tui::KeyCommand::Physics));
+    let simulated = state.preview.simulated.len();
 
     let theme = Theme::default();
     let keymap = Keymap::default();
@@ -105,7 +114,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         .map(|s| s.candidates.iter().flatten().count())
         .unwrap_or(0);
     println!(
-        "tui: one 160x48 frame mid-run ({} segments, {} steps chosen, {scored} candidates scored in the step shown)",
+        "tui: one 160x48 frame mid-run, physics overlay on ({} segments, {} steps chosen, {simulated} with their simulation, {scored} candidates scored in the step shown)",
         state.segments.len(),
         state.rewards.len()
     );
@@ -114,6 +123,84 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         at(0.5),
         at(0.9),
         at(1.0),
+        times.len()
+    );
+    Ok(())
+}
+
+/// What the first frame always shows.
+const FIRST_FRAME_TEXT: &str = "Type what the body should do";
+
+/// Launches the binary in a detached 160x48 tmux pane `launches` times and
+/// times each from `new-session` to the first frame on the pane.
+fn first_frame(global: &GlobalArgs, launches: usize) -> anyhow::Result<()> {
+    if launches == 0 {
+        return Ok(());
+    }
+    let tmux_works = Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !tmux_works {
+        println!("tui: time to first frame not measured: tmux is not installed");
+        return Ok(());
+    }
+    let exe = std::env::current_exe().context("finding this binary")?;
+    let mut command = format!("'{}'", exe.display().to_string().replace('\'', "'\\''"));
+    if let Some(config) = &global.config {
+        command.push_str(&format!(
+            " --config '{}'",
+            config.display().to_string().replace('\'', "'\\''")
+        ));
+    }
+    let socket = format!("icmpg-bench-{}", std::process::id());
+    let tmux = |args: &[&str]| {
+        Command::new("tmux")
+            .arg("-L")
+            .arg(&socket)
+            .args(args)
+            .output()
+    };
+    let mut times = Vec::with_capacity(launches);
+    for _ in 0..launches {
+        let start = Instant::now();
+        let out = tmux(&[
+            "new-session",
+            "-d",
+            "-s",
+            "bench",
+            "-x",
+            "160",
+            "-y",
+            "48",
+            &command,
+        ])
+        .context("starting tmux")?;
+        anyhow::ensure!(
+            out.status.success(),
+            "tmux new-session failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let shown = loop {
+            let screen =
+                tmux(&["capture-pane", "-p", "-t", "bench"]).context("reading the pane")?;
+            if String::from_utf8_lossy(&screen.stdout).contains(FIRST_FRAME_TEXT) {
+                break Some(start.elapsed());
+            }
+            if start.elapsed() > Duration::from_secs(10) {
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        let _ = tmux(&["kill-server"]);
+        let shown = shown.context("the UI showed no first frame within 10 s")?;
+        times.push(shown.as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "tui: time to first frame in a 160x48 tmux pane: median {:.1} ms, max {:.1} ms over {} launches (goal: at most 150 ms)",
+        times[times.len() / 2],
+        times[times.len() - 1],
         times.len()
     );
     Ok(())

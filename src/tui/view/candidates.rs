@@ -45,77 +45,111 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
     let inner = block.inner(area);
     frame.render_widget(block, area);
 
-    let header = Row::new(["  #", "tokens", "R_phy", "R_sem", "R_tot", ""])
+    let header = Row::new(["  #", "tokens", "R_phy", "R_sem", "R_tot", "fall", ""])
         .style(Style::new().fg(ctx.theme.dim));
-    let token_width = inner.width.saturating_sub(36) as usize;
-    let visible = inner.height.saturating_sub(1) as usize;
+    // Tokens and marks share what the fixed columns leave.
+    let token_width = (inner.width.saturating_sub(28) / 2) as usize;
+    // The kept candidate, when it is not among the attempt listed (the
+    // re-triggers ran out and the best of an earlier attempt was kept).
+    let kept_earlier = step.chosen.as_ref().filter(|(i, kept)| {
+        step.candidates
+            .get(*i)
+            .and_then(Option::as_ref)
+            .is_some_and(|c| c.tokens != kept.tokens)
+    });
+    let visible = inner
+        .height
+        .saturating_sub(1 + u16::from(kept_earlier.is_some())) as usize;
     let first = state
         .selected_candidate
         .saturating_sub(visible.saturating_sub(1));
-    let rows = step
+    let listed = step
         .candidates
         .iter()
         .enumerate()
         .skip(first)
         .take(visible)
         .map(|(i, c)| {
-            let selected = i == state.selected_candidate;
-            let cursor = if selected { "▶" } else { " " };
-            let row_style = if selected {
-                Style::new().bg(ctx.theme.selection)
-            } else {
-                Style::new()
-            };
-            let Some(c) = c else {
-                return Row::new(vec![
-                    Cell::from(format!("{cursor}{:>2}", i + 1)),
-                    Cell::from("scoring…").style(Style::new().fg(ctx.theme.dim)),
-                ])
-                .style(row_style);
-            };
-            let tokens: Vec<String> = c.tokens.iter().map(|t| format!("mt{t}")).collect();
-            let reward = |v: f32| {
-                Cell::from(format!("{v:>5.2}")).style(Style::new().fg(ctx.theme.reward(v)))
-            };
-            let mut mark = Vec::new();
-            if step.chosen == Some(i) {
-                mark.push(Span::styled(
-                    "✓ chosen ",
-                    Style::new().fg(ctx.theme.good).bold(),
-                ));
-            }
-            if c.in_top_k {
-                mark.push(Span::styled("top-K", Style::new().fg(ctx.theme.accent)));
-            }
-            if let Some(why) = &c.rejected {
-                mark.push(Span::styled(
-                    format!("✗ {why}"),
-                    Style::new().fg(ctx.theme.poor),
-                ));
-            }
-            Row::new(vec![
-                Cell::from(format!("{cursor}{:>2}", i + 1)),
-                Cell::from(fit(&tokens.join(" "), token_width))
-                    .style(Style::new().fg(ctx.theme.text)),
-                reward(c.r_phy),
-                reward(c.r_sem),
-                // R_total is R_phy + beta R_sem, up to 1 + beta.
-                Cell::from(format!("{:>5.2}", c.r_total)).style(
-                    Style::new().fg(ctx
-                        .theme
-                        .reward(c.r_total / (1.0 + state.settings.beta.max(0.0)))),
-                ),
-                Cell::from(Line::from(mark)),
-            ])
-            .style(row_style)
+            // A slot whose score never arrived still shows what was kept there.
+            let kept = step
+                .chosen
+                .as_ref()
+                .filter(|(k, _)| *k == i)
+                .map(|(_, c)| c);
+            (i, c.as_ref().or(kept), false)
         });
+    let earlier = kept_earlier.map(|(i, c)| (*i, Some(c), true));
+    let rows = listed.chain(earlier).map(|(i, c, from_earlier)| {
+        let selected = i == state.selected_candidate && !from_earlier;
+        let cursor = if selected { "▶" } else { " " };
+        let row_style = if selected {
+            Style::new().bg(ctx.theme.selection)
+        } else {
+            Style::new()
+        };
+        let Some(c) = c else {
+            return Row::new(vec![
+                Cell::from(format!("{cursor}{:>2}", i + 1)),
+                Cell::from("scoring…").style(Style::new().fg(ctx.theme.dim)),
+            ])
+            .style(row_style);
+        };
+        let tokens: Vec<String> = c.tokens.iter().map(|t| format!("mt{t}")).collect();
+        let reward =
+            |v: f32| Cell::from(format!("{v:>5.2}")).style(Style::new().fg(ctx.theme.reward(v)));
+        let mut mark = Vec::new();
+        let chosen = step
+            .chosen
+            .as_ref()
+            .is_some_and(|(k, kept)| *k == i && kept.tokens == c.tokens);
+        if from_earlier {
+            mark.push(Span::styled(
+                "✓ kept (earlier attempt) ",
+                Style::new().fg(ctx.theme.flagged).bold(),
+            ));
+        } else if chosen {
+            mark.push(Span::styled(
+                "✓ chosen ",
+                Style::new().fg(ctx.theme.good).bold(),
+            ));
+        }
+        if c.in_top_k {
+            mark.push(Span::styled("top-K", Style::new().fg(ctx.theme.accent)));
+        }
+        if let Some(why) = &c.rejected {
+            mark.push(Span::styled(
+                format!("✗ {why}"),
+                Style::new().fg(ctx.theme.poor),
+            ));
+        }
+        Row::new(vec![
+            Cell::from(format!("{cursor}{:>2}", i + 1)),
+            Cell::from(fit(&tokens.join(" "), token_width)).style(Style::new().fg(ctx.theme.text)),
+            reward(c.r_phy),
+            reward(c.r_sem),
+            // R_total is R_phy + beta R_sem, up to 1 + beta.
+            Cell::from(format!("{:>5.2}", c.r_total)).style(
+                Style::new().fg(ctx
+                    .theme
+                    .reward(c.r_total / (1.0 + state.settings.beta.max(0.0)))),
+            ),
+            if c.fell {
+                Cell::from("fell").style(Style::new().fg(ctx.theme.poor).bold())
+            } else {
+                Cell::from("")
+            },
+            Cell::from(Line::from(mark)),
+        ])
+        .style(row_style)
+    });
     let widths = [
         Constraint::Length(3),
-        Constraint::Min(8),
+        Constraint::Fill(1),
         Constraint::Length(5),
         Constraint::Length(5),
         Constraint::Length(5),
-        Constraint::Length(14),
+        Constraint::Length(4),
+        Constraint::Fill(1),
     ];
     frame.render_widget(
         Table::new(rows, widths).header(header).column_spacing(1),

@@ -55,7 +55,11 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
                 "Enter applies · Esc cancels",
             );
         }
-        Overlay::Open { sessions, selected } => {
+        Overlay::Open {
+            sessions,
+            unreadable,
+            selected,
+        } => {
             let mut lines = Vec::new();
             match sessions {
                 None => lines.push(Line::raw("Listing saved sessions…")),
@@ -78,12 +82,39 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
                     }
                 }
             }
+            if !unreadable.is_empty() {
+                lines.push(Line::raw(""));
+                lines.push(Line::styled(
+                    format!("Could not be read ({}):", unreadable.len()),
+                    Style::new().fg(ctx.theme.warning),
+                ));
+                for why in unreadable.iter().take(4) {
+                    lines.push(Line::styled(
+                        format!("  ✗ {}", fit(why, 84)),
+                        Style::new().fg(ctx.theme.dim),
+                    ));
+                }
+            }
             lines.push(Line::raw(""));
             lines.push(Line::styled(
                 "↑/↓ chooses · Enter opens · Esc cancels",
                 Style::new().fg(ctx.theme.dim),
             ));
-            draw_box(ctx, frame, area, "Open a session", lines, 70);
+            draw_box(ctx, frame, area, "Open a session", lines, 90);
+        }
+        Overlay::ConfirmOpen { .. } => {
+            let lines = vec![
+                Line::raw("A run is going. Opening the session stops it"),
+                Line::raw("(it is saved as it stands first)."),
+                Line::raw(""),
+                Line::from(vec![
+                    Span::styled(" Enter ", Style::new().fg(ctx.theme.accent).bold()),
+                    Span::raw("stop it and open  "),
+                    Span::styled(" Esc ", Style::new().fg(ctx.theme.accent).bold()),
+                    Span::raw("keep running"),
+                ]),
+            ];
+            draw_box(ctx, frame, area, "Open?", lines, 60);
         }
         Overlay::ConfirmQuit => {
             let lines = vec![

@@ -3,9 +3,9 @@
 
 use super::{ViewContext, clock};
 use crate::motion::{JointPositions, Motion};
-use crate::render::braille::{Palette, SkeletonCanvas};
+use crate::render::braille::{Palette, SkeletonCanvas, frame_body};
 use crate::tui::action::KeyCommand;
-use crate::tui::app::Panel;
+use crate::tui::app::{Panel, State};
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui_image::picker::Picker;
@@ -21,7 +21,8 @@ fn pose_at(motion: &Motion, time: f32) -> Option<JointPositions> {
 }
 
 pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
-    let preview = &ctx.state.preview;
+    let state = ctx.state;
+    let preview = &state.preview;
     let pose = preview
         .motion
         .as_ref()
@@ -30,6 +31,10 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         .candidate
         .as_ref()
         .and_then(|(_, m)| pose_at(m, preview.time));
+    let physics = preview
+        .show_physics
+        .then(|| simulated_pose(state))
+        .flatten();
     let play = if preview.playing { "▶" } else { "⏸" };
     let mut title = match &preview.motion {
         Some(m) => format!(
@@ -39,15 +44,25 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         ),
         None => "Preview".to_string(),
     };
+    if (preview.speed - 1.0).abs() > 1e-3 {
+        title.push_str(&format!(" ×{}", preview.speed));
+    }
     if let Some(((_, _, index), _)) = &preview.candidate {
         title.push_str(&format!(" · candidate {} in colour", index + 1));
     }
+    if preview.show_physics {
+        title.push_str(match physics {
+            Some(_) => " · physics over target",
+            None => " · physics: none here",
+        });
+    }
     let keys = format!(
-        " · {} {} orbit · {} {} zoom",
+        " · {} {} orbit · {} {} zoom · {} physics",
         ctx.short_key(KeyCommand::OrbitLeft),
         ctx.short_key(KeyCommand::OrbitRight),
         ctx.short_key(KeyCommand::ZoomIn),
-        ctx.short_key(KeyCommand::ZoomOut)
+        ctx.short_key(KeyCommand::ZoomOut),
+        ctx.short_key(KeyCommand::Physics)
     );
     if title.chars().count() + keys.chars().count() + 4 <= area.width as usize {
         title.push_str(&keys);
@@ -58,17 +73,22 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
     // Before anything is generated, the body stands at rest.
     let rest = (pose.is_none() && candidate.is_none()).then(|| Motion::standing(1).frame_joints(0));
     let theme = ctx.theme;
+    let (skeleton, left) = if rest.is_some() {
+        (theme.dim, theme.dim)
+    } else {
+        (theme.skeleton, theme.skeleton_left)
+    };
     let canvas = SkeletonCanvas {
         pose: pose.as_ref().or(rest.as_ref()),
         candidate: candidate.as_ref(),
+        physics: physics.as_ref(),
         camera: preview.camera,
+        zoom: preview.zoom,
         palette: Palette {
-            skeleton: if rest.is_some() {
-                theme.dim
-            } else {
-                theme.skeleton
-            },
+            skeleton,
+            left,
             candidate: theme.candidate,
+            physics: theme.physics,
             shadow: theme.shadow,
             grid: theme.grid,
         },
@@ -77,6 +97,15 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         (Some(picker), Some(shown)) => draw_image(picker, frame, inner, shown, &canvas),
         _ => frame.render_widget(canvas, inner),
     }
+}
+
+/// The simulated body at the playhead: the kept rollout of the step that
+/// made this frame, at the same frame into it. `None` where there is none
+/// (an opened session, an unsimulated step, frames after a fall).
+fn simulated_pose(state: &State) -> Option<JointPositions> {
+    let at = state.step_at(state.playhead_frame()?)?;
+    let motion = state.preview.simulated.get(&(at.segment, at.step))?;
+    (at.offset < motion.len()).then(|| motion.frame_joints(at.offset))
 }
 
 /// The pose rasterised and sent through the terminal's graphics protocol;
@@ -92,9 +121,7 @@ fn draw_image(
     // Capped so encoding stays well inside a frame's time.
     let width = (u32::from(area.width) * u32::from(font.width)).min(640);
     let height = (u32::from(area.height) * u32::from(font.height)).min(480);
-    let mut camera = canvas.camera;
-    camera.target.x = pose[crate::motion::joint::PELVIS].x;
-    camera.target.z = pose[crate::motion::joint::PELVIS].z;
+    let camera = frame_body(&canvas.camera, pose, canvas.zoom);
     let image = crate::render::raster::render_pose(pose, &camera, width, height);
     match picker.new_protocol(
         image::DynamicImage::ImageRgb8(image),

@@ -1,5 +1,5 @@
-//! The motion on a time line: segment boundaries, generated frames, the
-//! playhead.
+//! The motion on a time line: segment boundaries, generated frames, falls
+//! (✗) and re-triggered steps (↻), the playhead.
 
 use super::{ViewContext, clock};
 use crate::motion::TOOL_FPS;
@@ -64,6 +64,7 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         } else {
             '▆'
         };
+        let first_col = bar.len();
         for c in 0..cols {
             let glyph = match c {
                 0 => '│',
@@ -71,6 +72,25 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
                 _ => '·',
             };
             bar.push((glyph, colour));
+        }
+        // Steps the simulated body fell in, and steps that were re-triggered,
+        // marked where they start (a fall outranks a re-trigger).
+        let mut at = 0;
+        for step in &s.steps {
+            let mark = if step.fell {
+                Some(('✗', ctx.theme.poor))
+            } else if step.retriggers > 0 {
+                Some(('↻', ctx.theme.flagged))
+            } else {
+                None
+            };
+            if let Some(mark) = mark {
+                let col = first_col + (at.min(frames) * cols / frames).min(cols - 1);
+                if bar[col].0 != '✗' {
+                    bar[col] = mark;
+                }
+            }
+            at += step.tokens.len() * FRAMES_PER_TOKEN;
         }
         let label = format!("{} {}", i + 1, s.text);
         labels.push_str(&super::fit(&format!("{label:<cols$}"), cols));

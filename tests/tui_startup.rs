@@ -1,0 +1,57 @@
+//! Starting up as a person does: the real binary in tmux, typing at once.
+
+mod tui_common;
+
+use std::path::Path;
+use std::time::Duration;
+use tui_common::{Tmux, shell_quote, tmux_available};
+
+#[test]
+fn a_prompt_typed_50_ms_after_launch_lands_in_the_editor_in_order() {
+    if !tmux_available() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI must have tmux"
+        );
+        eprintln!("note: tmux is not installed; skipping the TUI start-up test");
+        return;
+    }
+    let home = tempfile::tempdir().expect("temp home");
+    let tmux = Tmux::new("startup");
+    let command = format!(
+        "env ICMPG_HOME={} TERM=xterm-256color {}; sleep 600",
+        shell_quote(home.path()),
+        shell_quote(Path::new(env!("CARGO_BIN_EXE_icmpg")))
+    );
+    let started = tmux.run(&[
+        "new-session",
+        "-d",
+        "-s",
+        "e2e",
+        "-x",
+        "160",
+        "-y",
+        "48",
+        &command,
+    ]);
+    assert!(
+        started.status.success(),
+        "tmux new-session: {}",
+        String::from_utf8_lossy(&started.stderr)
+    );
+    // Before the first frame is likely drawn: these keys wait in the
+    // terminal and must come out in the editor, none lost, none reordered.
+    std::thread::sleep(Duration::from_millis(50));
+    tmux.type_text("he jumps");
+    tmux.type_text(" ax");
+    let screen = tmux.wait_for("he jumps ax", Duration::from_secs(20));
+    // It is in the prompt editor, not run: the plan panel is still empty.
+    assert!(
+        screen.contains("The plan appears here"),
+        "typed into the editor, nothing ran:\n{screen}"
+    );
+    assert!(
+        !screen.contains("Type what the body should do"),
+        "the placeholder gave way to the text:\n{screen}"
+    );
+}
