@@ -261,13 +261,21 @@ mod tests {
         let body = cells_with(&buf, Color::White);
         let shadow = cells_with(&buf, Color::DarkGray);
         let grid = cells_with(&buf, Color::Blue);
+        let left = cells_with(&buf, Color::Cyan);
         assert!(body.len() > 20, "body drawn: {}", body.len());
-        assert!(!shadow.is_empty() && grid.len() > 50);
-        let top = body.iter().map(|c| c.1).min().unwrap_or(0);
-        let bottom = body.iter().map(|c| c.1).max().unwrap_or(0);
+        assert!(left.len() > 5, "left limbs in their colour: {}", left.len());
+        assert!(!shadow.is_empty() && grid.len() > 5);
         assert!(
-            bottom - top > 12,
-            "a standing body spans most of the height: {top}..{bottom}"
+            grid.len() < body.len() + left.len(),
+            "the ground is sparse: {} cells against the body's {}",
+            grid.len(),
+            body.len() + left.len()
+        );
+        let top = body.iter().chain(&left).map(|c| c.1).min().unwrap_or(0);
+        let bottom = body.iter().chain(&left).map(|c| c.1).max().unwrap_or(0);
+        assert!(
+            bottom - top >= 18,
+            "a standing body spans most of the 30 rows: {top}..{bottom}"
         );
         let shadow_top = shadow.iter().map(|c| c.1).min().unwrap_or(0);
         assert!(shadow_top > top + 10, "the shadow lies at the feet");
