@@ -24,26 +24,52 @@ fn colour(joint: usize) -> Rgb<u8> {
 /// image; bone thickness scales with the image so small renders stay legible.
 pub fn render_pose(joints: &JointPositions, camera: &Camera, width: u32, height: u32) -> RgbImage {
     let mut img = RgbImage::from_pixel(width.max(1), height.max(1), BACKGROUND);
-    let (w, h) = (img.width() as f32, img.height() as f32);
-    let to_pixel = |p: glam::Vec3| {
-        camera
-            .project(p)
-            .map(|q| (w * 0.5 + q.x * h * 0.5, h * 0.5 - q.y * h * 0.5))
-    };
-    let radius = (h / 64.0).max(0.5);
+    let radius = bone_radius(&img);
     // A ground line under the body so height above the floor shows.
     let foot = glam::Vec3::new(joints[0].x, 0.0, joints[0].z);
     let (ga, gb) = (foot - glam::Vec3::X * 0.6, foot + glam::Vec3::X * 0.6);
-    if let (Some(a), Some(b)) = (to_pixel(ga), to_pixel(gb)) {
+    if let (Some(a), Some(b)) = (to_pixel(&img, camera, ga), to_pixel(&img, camera, gb)) {
         draw_segment(&mut img, a, b, radius * 0.5, GROUND);
     }
+    draw_bones(&mut img, joints, camera, radius, colour);
+    img
+}
+
+/// Draws a second pose over an image from `render_pose`, thinner and in
+/// one colour (the simulated body over the kinematic target).
+pub fn overlay_pose(img: &mut RgbImage, joints: &JointPositions, camera: &Camera, c: Rgb<u8>) {
+    let radius = bone_radius(img) * 0.6;
+    draw_bones(img, joints, camera, radius, |_| c);
+}
+
+fn bone_radius(img: &RgbImage) -> f32 {
+    (img.height() as f32 / 64.0).max(0.5)
+}
+
+fn to_pixel(img: &RgbImage, camera: &Camera, p: glam::Vec3) -> Option<(f32, f32)> {
+    let (w, h) = (img.width() as f32, img.height() as f32);
+    camera
+        .project(p)
+        .map(|q| (w * 0.5 + q.x * h * 0.5, h * 0.5 - q.y * h * 0.5))
+}
+
+fn draw_bones(
+    img: &mut RgbImage,
+    joints: &JointPositions,
+    camera: &Camera,
+    radius: f32,
+    colour: impl Fn(usize) -> Rgb<u8>,
+) {
     for j in 1..JOINTS {
         let Some(parent) = PARENTS[j] else { continue };
-        if let (Some(a), Some(b)) = (to_pixel(joints[parent]), to_pixel(joints[j])) {
-            draw_segment(&mut img, a, b, radius, colour(j));
+        let ends = (
+            to_pixel(img, camera, joints[parent]),
+            to_pixel(img, camera, joints[j]),
+        );
+        if let (Some(a), Some(b)) = ends {
+            draw_segment(img, a, b, radius, colour(j));
         }
     }
-    img
 }
 
 /// A thick line: every pixel within `radius` of the segment.
@@ -105,5 +131,18 @@ mod tests {
         assert_ne!(a, b);
         let blank = render_pose(&[glam::Vec3::splat(f32::NAN); JOINTS], &cam, 8, 8);
         assert_eq!(lit(&blank), 0);
+    }
+
+    #[test]
+    fn an_overlaid_pose_is_drawn_in_its_colour() {
+        let m = Motion::standing(1);
+        let cam = Camera::default();
+        let mut img = render_pose(&m.frame_joints(0), &cam, 48, 48);
+        let magenta = Rgb([255, 0, 255]);
+        assert!(img.pixels().all(|p| *p != magenta));
+        let mut leaning = m.clone();
+        leaning.rotations[0][joint::PELVIS] = glam::Quat::from_rotation_x(0.5);
+        overlay_pose(&mut img, &leaning.frame_joints(0), &cam, magenta);
+        assert!(img.pixels().filter(|p| **p == magenta).count() > 20);
     }
 }

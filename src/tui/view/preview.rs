@@ -122,7 +122,15 @@ fn draw_image(
     let width = (u32::from(area.width) * u32::from(font.width)).min(640);
     let height = (u32::from(area.height) * u32::from(font.height)).min(480);
     let camera = frame_body(&canvas.camera, pose, canvas.zoom);
-    let image = crate::render::raster::render_pose(pose, &camera, width, height);
+    let mut image = crate::render::raster::render_pose(pose, &camera, width, height);
+    if let Some(physics) = canvas.physics {
+        crate::render::raster::overlay_pose(
+            &mut image,
+            physics,
+            &camera,
+            rgb(canvas.palette.physics),
+        );
+    }
     match picker.new_protocol(
         image::DynamicImage::ImageRgb8(image),
         area.into(),
@@ -131,4 +139,23 @@ fn draw_image(
         Ok(protocol) => frame.render_widget(Image::new(&protocol), area),
         Err(_) => frame.render_widget(*canvas, area),
     }
+}
+
+/// A theme colour as a pixel; named terminal colours map to their usual RGB.
+fn rgb(colour: ratatui::style::Color) -> image::Rgb<u8> {
+    use ratatui::style::Color;
+    let [r, g, b] = match colour {
+        Color::Rgb(r, g, b) => [r, g, b],
+        Color::Red | Color::LightRed => [255, 80, 80],
+        Color::Green | Color::LightGreen => [80, 220, 80],
+        Color::Yellow | Color::LightYellow => [240, 220, 60],
+        Color::Blue | Color::LightBlue => [90, 140, 255],
+        Color::Cyan | Color::LightCyan => [80, 220, 230],
+        Color::Black => [0, 0, 0],
+        Color::White | Color::Gray | Color::Reset => [235, 235, 235],
+        Color::DarkGray => [110, 110, 110],
+        // Magenta and the indexed colours: the overlay's usual hue.
+        _ => [255, 95, 215],
+    };
+    image::Rgb([r, g, b])
 }
