@@ -153,16 +153,17 @@ fn first_frame(global: &GlobalArgs, launches: usize) -> anyhow::Result<()> {
             config.display().to_string().replace('\'', "'\\''")
         ));
     }
-    let socket = format!("icmpg-bench-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .arg("-L")
-            .arg(&socket)
-            .args(args)
-            .output()
-    };
     let mut times = Vec::with_capacity(launches);
-    for _ in 0..launches {
+    for launch in 0..launches {
+        // A server of its own each time: a killed one takes a moment to go.
+        let socket = format!("icmpg-bench-{}-{launch}", std::process::id());
+        let tmux = |args: &[&str]| {
+            Command::new("tmux")
+                .arg("-L")
+                .arg(&socket)
+                .args(args)
+                .output()
+        };
         let start = Instant::now();
         let out = tmux(&[
             "new-session",
