@@ -130,6 +130,22 @@ mod tests {
     }
 
     #[test]
+    fn the_preview_setting_picks_the_protocol_without_asking_the_terminal() {
+        use crate::tui::{PreviewMode, TuiSettings};
+        assert!(image_picker(PreviewMode::Braille).is_none());
+        for (name, protocol) in [
+            ("sixel", ProtocolType::Sixel),
+            ("kitty", ProtocolType::Kitty),
+            ("iterm2", ProtocolType::Iterm2),
+        ] {
+            let settings: TuiSettings =
+                toml::from_str(&format!("preview = \"{name}\"")).expect("a preview mode");
+            let picker = image_picker(settings.preview).expect("an image preview");
+            assert_eq!(picker.protocol_type(), protocol, "{name}");
+        }
+    }
+
+    #[test]
     fn inside_tmux_the_outer_terminal_does_not_count() {
         assert_eq!(
             detect(&[("TERM", "tmux-256color"), ("KITTY_WINDOW_ID", "3")]),
