@@ -82,7 +82,7 @@ fn prompt_to_run_accept_export_and_quit() {
     let screen = tmux.wait_for("icmpg-exited-", Duration::from_secs(10));
     assert!(screen.contains("icmpg-exited-0"), "{screen}");
 
-    // Quitting saved the session as the screen showed it, accepts included.
+    // Quitting had the engine save its own session, accepts included.
     let sessions: Vec<_> = std::fs::read_dir(home.path().join("data/sessions"))
         .expect("the sessions folder")
         .flatten()
