@@ -199,6 +199,7 @@ impl Machine {
                     r_total: 0.0,
                     in_top_k: false,
                     rejected: None,
+                    fell: false,
                 })
                 .collect();
         }
@@ -249,6 +250,7 @@ impl Machine {
                 Ok((Some(r_phy), fell)) => {
                     c.r_phy = r_phy;
                     c.r_total = r_phy;
+                    c.fell = fell;
                     work.fell[i] = fell;
                 }
                 Ok((None, _)) => c.rejected = Some("non-finite physical reward".into()),
@@ -411,13 +413,14 @@ impl Machine {
             return;
         };
         let state = &mut self.session.segments[work.segment];
-        state.steps.push(StepRecord {
+        let record = StepRecord {
             tokens: choice.candidate.tokens.clone(),
             r_phy: choice.candidate.r_phy,
             r_sem: choice.candidate.r_sem,
             fell: choice.fell,
             retriggers: work.attempt,
-        });
+        };
+        state.steps.push(record.clone());
         state.flagged |= flagged;
         out.push(Effect::Commit {
             roll: choice.roll,
@@ -429,19 +432,22 @@ impl Machine {
                 segment: work.segment,
                 step: work.step,
                 chosen: choice.index,
-                tokens: choice.candidate.tokens,
+                record,
+                candidate: choice.candidate,
+                flagged,
+                // The driver fills it: the machine never sees motion.
+                simulated: None,
             },
         );
         if state.is_complete() {
             if state.status != SegmentStatus::Accepted {
                 state.status = SegmentStatus::Done;
             }
-            let flagged = state.flagged;
             Self::emit(
                 out,
                 Event::SegmentDone {
                     segment: work.segment,
-                    flagged,
+                    state: state.clone(),
                 },
             );
         }

@@ -233,7 +233,7 @@ fn selection_is_the_argmax_of_r_phy_plus_beta_r_sem_within_the_top_k() {
         .events()
         .into_iter()
         .filter_map(|e| match e {
-            Event::StepSelected { chosen, tokens, .. } => Some((*chosen, tokens.clone())),
+            Event::StepSelected { chosen, record, .. } => Some((*chosen, record.tokens.clone())),
             _ => None,
         })
         .collect();
