@@ -36,6 +36,8 @@ enum Command {
     /// Benchmarks (release build): figures printed, nothing asserted.
     #[command(subcommand)]
     Bench(cli::bench::Command),
+    /// Physics report and R_sem of clips on disk (BVH, NPZ, HumanML3D .npy).
+    Check(cli::check::Args),
     /// Check the configured LLM server and ONNX Runtime.
     Doctor(cli::doctor::Args),
     /// The settings file.
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Some(Command::Library(c)) => cli::library::run(&cli.global, c),
         Some(Command::Models(c)) => cli::models::run(&cli.global, c),
         Some(Command::Bench(c)) => cli::bench::run(&cli.global, c),
+        Some(Command::Check(a)) => cli::check::run(&cli.global, a),
         Some(Command::Doctor(a)) => cli::doctor::run(&cli.global, a),
         Some(Command::Config(c)) => cli::config::run(&cli.global, c),
     };

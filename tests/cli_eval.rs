@@ -42,8 +42,9 @@ fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
         "r_phy_mean",
         "r_sem_mean",
         "elapsed_ms_median",
+        "skate_ratio",
     ] {
-        assert!(mpg[key].is_number(), "{key}");
+        assert!(mpg[key].is_number() && open[key].is_number(), "{key}");
     }
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     let err = |v: &Value| v["phys_err_mm"]["total"].as_f64().unwrap();

@@ -1,15 +1,15 @@
 //! Semantics on the built-in library and a real codebook: retrieval of
-//! demonstrations for a planned segment, and R_sem telling actions apart.
+//! demonstrations for a planned segment, and R_sem telling actions apart
+//! from the motion alone.
 use icmpg::library::Library;
 use icmpg::library::actions::ActionSet;
 use icmpg::library::authored::{ActionParams, generate};
-use icmpg::semantic::{BuiltinScorer, SemanticScorer};
-use icmpg::text::{BuiltinEncoder, SemAligner, TextEncoder};
-use icmpg::tokens::{Codebook, CodebookSettings, Demonstration, Demonstrations, Token, cache};
+use icmpg::semantic::{SemanticSettings, scorer_from_settings};
+use icmpg::text::{BuiltinEncoder, SemAligner, TextEncoder, TextSettings};
+use icmpg::tokens::{CodebookSettings, Demonstration, Demonstrations, cache};
 use std::sync::{Arc, OnceLock};
 
 struct Setup {
-    codebook: Codebook,
     demos: Demonstrations,
     encoder: Arc<dyn TextEncoder>,
 }
@@ -39,11 +39,7 @@ fn setup() -> &'static Setup {
             ..Demonstrations::default()
         };
         let encoder: Arc<dyn TextEncoder> = Arc::new(BuiltinEncoder::new(ActionSet::builtin()));
-        Setup {
-            codebook,
-            demos,
-            encoder,
-        }
+        Setup { demos, encoder }
     })
 }
 
@@ -79,30 +75,37 @@ fn a_person_strolls_retrieves_walking_first() {
     }
 }
 
-/// Tokens of a motion made with parameters no library variation uses;
-/// `None` for an action the library cannot author.
-fn held_out_tokens(codebook: &Codebook, action: &str) -> Option<Vec<Token>> {
+/// A motion made with parameters no library variation uses; `None` for an
+/// action the library cannot author.
+fn held_out_motion(action: &str) -> Option<icmpg::motion::Motion> {
     let params = ActionParams {
         speed: 0.95,
         amplitude: 0.9,
         ..ActionParams::default()
     };
-    let motion = generate(action, &params).ok()?;
-    Some(codebook.encode(&motion))
+    generate(action, &params).ok()
 }
 
 #[test]
-fn own_motion_beats_other_actions_motions_for_its_text() {
+fn unseen_motions_rank_their_own_action_first() {
     let s = setup();
-    let scorer = BuiltinScorer::new(Arc::clone(&s.encoder), &s.demos, 4);
+    let library = Library::builtin();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("semantic-encoder");
+    let scorer = scorer_from_settings(
+        &SemanticSettings::default(),
+        &TextSettings::default(),
+        Arc::clone(&s.encoder),
+        &library,
+        Some(&dir),
+    )
+    .expect("scorer");
     let mut actions = Vec::new();
-    let mut motions: Vec<(Vec<Token>, usize)> = Vec::new();
+    let mut motions = Vec::new();
     let mut missing = Vec::new();
     for a in ActionSet::builtin().iter() {
-        match held_out_tokens(&s.codebook, &a.name) {
-            Some(t) => {
-                let frames = t.len() * icmpg::tokens::FRAMES_PER_TOKEN;
-                motions.push((t, frames));
+        match held_out_motion(&a.name) {
+            Some(m) => {
+                motions.push(m);
                 actions.push(a);
             }
             None => missing.push(a.name.as_str()),
@@ -112,40 +115,26 @@ fn own_motion_beats_other_actions_motions_for_its_text() {
         println!("not authored yet, left out: {missing:?}");
     }
     assert!(actions.len() >= 10, "only {} actions author", actions.len());
-    let (mut wins, mut pairs, mut top1) = (0usize, 0usize, 0usize);
-    let mut worst: Vec<(String, f32)> = Vec::new();
-    for (i, a) in actions.iter().enumerate() {
-        let text = &a.verb;
-        let row: Vec<f32> = motions
-            .iter()
-            .map(|(t, frames)| {
-                let m = icmpg::motion::Motion::standing(*frames);
-                scorer.score(&format!("he {text}"), t, &m)
-            })
-            .collect();
-        let own = row[i];
-        let beaten = row
-            .iter()
-            .enumerate()
-            .filter(|(j, r)| *j != i && **r < own)
-            .count();
-        wins += beaten;
-        pairs += row.len() - 1;
-        if beaten == row.len() - 1 {
+    let texts: Vec<String> = actions.iter().map(|a| format!("he {}", a.verb)).collect();
+    let mut top1 = 0usize;
+    let mut misses: Vec<(String, String)> = Vec::new();
+    for (i, motion) in motions.iter().enumerate() {
+        // The token ids are left empty: the scorer judges the motion.
+        let row: Vec<f32> = texts.iter().map(|t| scorer.score(t, &[], motion)).collect();
+        let best = (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+            .unwrap_or(0);
+        if best == i {
             top1 += 1;
+        } else {
+            misses.push((actions[i].name.clone(), actions[best].name.clone()));
         }
-        worst.push((a.name.clone(), beaten as f32 / (row.len() - 1) as f32));
     }
-    let rate = wins as f32 / pairs as f32;
-    worst.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let share = top1 as f32 / actions.len() as f32;
     println!(
-        "confusion over {} actions: own motion beats another's in {:.1}% of {} pairs; own motion ranks first for {}/{}; weakest: {:?}",
+        "unseen motions ranking their own action first: {top1}/{} ({:.1}%); taken for another: {misses:?}",
         actions.len(),
-        rate * 100.0,
-        pairs,
-        top1,
-        actions.len(),
-        &worst[..5.min(worst.len())]
+        share * 100.0
     );
-    assert!(rate >= 0.9, "win rate {rate}");
+    assert!(share >= 0.95, "{share}: {misses:?}");
 }

@@ -6,6 +6,7 @@ mod io;
 pub mod library;
 mod mpg;
 mod physics;
+mod semantic;
 mod text;
 mod tui;
 
@@ -19,6 +20,8 @@ pub enum Command {
     Mpg(mpg::Args),
     /// Physics rollouts: real-time factor of tracking a 10 s walk.
     Physics(physics::Args),
+    /// Built-in semantic scorer: training time and candidates scored per second.
+    Semantic(semantic::Args),
     /// Built-in text encoder sentences per second and SemAligner query time.
     Text(text::Args),
     /// Render time of one 160x48 TUI frame mid-run.
@@ -31,6 +34,7 @@ pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
         Command::Library(a) => library::run(a),
         Command::Mpg(a) => mpg::run(global, a),
         Command::Physics(a) => physics::run(a),
+        Command::Semantic(a) => semantic::run(a),
         Command::Text(a) => text::run(a),
         Command::Tui(a) => tui::run(global, a),
     }

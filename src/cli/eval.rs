@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::run_to_end;
 use icmpg::mpg::{MpgSettings, Parts, session};
-use icmpg::physics::KinematicMetrics;
+use icmpg::physics::{KinematicMetrics, skate_ratio};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -41,6 +41,8 @@ pub struct Row {
     pub r_phy: f32,
     pub r_sem: f32,
     pub phys_err_mm: KinematicMetrics,
+    /// Share of frames with a skating foot (see `physics::skate_ratio`).
+    pub skate_ratio: f32,
     pub elapsed_ms: f64,
     pub flagged_segments: usize,
     /// Why the run failed, when it did.
@@ -53,6 +55,7 @@ pub struct Evaluation {
     pub success_rate: f32,
     /// Means over the prompts that produced a motion.
     pub phys_err_mm: KinematicMetrics,
+    pub skate_ratio: f32,
     pub r_phy_mean: f32,
     pub r_sem_mean: f32,
     pub elapsed_ms_median: f64,
@@ -111,6 +114,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                     r_phy: r.r_phy,
                     r_sem: r.r_sem,
                     phys_err_mm: r.phys_err_mm,
+                    skate_ratio: skate_ratio(&outcome.motion.joints(), outcome.motion.fps),
                     elapsed_ms: r.elapsed_ms,
                     flagged_segments: outcome.summary.flagged_segments,
                     error: None,
@@ -123,6 +127,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                 r_phy: 0.0,
                 r_sem: 0.0,
                 phys_err_mm: KinematicMetrics::default(),
+                skate_ratio: 0.0,
                 elapsed_ms: 0.0,
                 flagged_segments: 0,
                 error: Some(e.to_string()),
@@ -164,6 +169,7 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
         prompts: rows.len(),
         success_rate: rows.iter().filter(|r| r.success).count() as f32 / rows.len().max(1) as f32,
         phys_err_mm,
+        skate_ratio: mean(&|r| r.skate_ratio),
         r_phy_mean: mean(&|r| r.r_phy),
         r_sem_mean: mean(&|r| r.r_sem),
         elapsed_ms_median: median(&elapsed),
@@ -185,11 +191,12 @@ fn print_row(row: &Row) {
     match &row.error {
         Some(e) => println!("FAIL  {}: {e}", row.prompt),
         None => println!(
-            "{}  R_phy {:.3}  R_sem {:.3}  Phys-Err {:6.1} mm  {:6.0} ms  {}",
+            "{}  R_phy {:.3}  R_sem {:.3}  Phys-Err {:6.1} mm  skate ratio {:.3}  {:6.0} ms  {}",
             if row.success { "ok  " } else { "fell" },
             row.r_phy,
             row.r_sem,
             row.phys_err_mm.total,
+            row.skate_ratio,
             row.elapsed_ms,
             row.prompt
         ),
@@ -198,7 +205,7 @@ fn print_row(row: &Row) {
 
 fn print_summary(e: &Evaluation) {
     println!(
-        "{} prompts{}: success rate {:.2}, Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), R_phy {:.3}, R_sem {:.3}, median {:.0} ms",
+        "{} prompts{}: success rate {:.2}, Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), skate ratio {:.3}, R_phy {:.3}, R_sem {:.3}, median {:.0} ms",
         e.prompts,
         if e.settings.open_loop {
             " (open loop)"
@@ -210,6 +217,7 @@ fn print_summary(e: &Evaluation) {
         e.phys_err_mm.penetrate,
         e.phys_err_mm.float,
         e.phys_err_mm.skate,
+        e.skate_ratio,
         e.r_phy_mean,
         e.r_sem_mean,
         e.elapsed_ms_median

@@ -9,7 +9,6 @@ use crate::llm::{Demonstration, Generator, LlmError, Planner, Proposals};
 use crate::motion::{Motion, Pose, Skeleton};
 use crate::physics::{SimState, Simulator};
 use crate::semantic::{SemanticScorer, SemanticSettings};
-use crate::text::onnx::OnnxError;
 use crate::text::{SemAligner, TextError};
 use crate::tokens::{Codebook, Demonstrations, Token, TokensError};
 use glam::{Quat, Vec3};
@@ -24,7 +23,7 @@ pub enum PartsError {
     #[error(transparent)]
     Text(#[from] TextError),
     #[error(transparent)]
-    Scorer(#[from] OnnxError),
+    Scorer(#[from] crate::semantic::SemanticError),
     #[error(transparent)]
     Backend(#[from] LlmError),
 }
@@ -51,10 +50,11 @@ impl Parts {
     pub fn from_config(config: &Config) -> Result<Parts, PartsError> {
         let library = Library::builtin();
         let codebook = crate::tokens::cache::load_or_build(&library, &config.codebook)?;
-        Parts::assemble(config, library, codebook)
+        let cache_dir = crate::io::paths::cache_dir();
+        Parts::assemble(config, library, codebook, cache_dir.as_deref())
     }
 
-    /// As `from_config`, with the codebook cached in `cache_dir`.
+    /// As `from_config`, with the codebook and the motion encoder cached in `cache_dir`.
     pub fn build(config: &Config, cache_dir: &Path) -> Result<Parts, PartsError> {
         let library = Library::builtin();
         let motions = || library.clips.iter().map(|c| c.motion.clone()).collect();
@@ -64,13 +64,14 @@ impl Parts {
             &config.codebook,
             motions,
         )?;
-        Parts::assemble(config, library, codebook)
+        Parts::assemble(config, library, codebook, Some(cache_dir))
     }
 
     fn assemble(
         config: &Config,
         library: Library,
         codebook: Codebook,
+        cache_dir: Option<&Path>,
     ) -> Result<Parts, PartsError> {
         let demonstrations = Demonstrations::build(&library, &codebook);
         let actions = ActionSet::builtin();
@@ -86,7 +87,8 @@ impl Parts {
             &semantic,
             &config.text,
             encoder,
-            &demonstrations,
+            &library,
+            cache_dir,
         )?;
         let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
         let (planner, generator) = crate::llm::backend::from_settings(

@@ -1,15 +1,30 @@
 //! The semantic reward R_sem: how well a motion matches its words, as the
 //! cosine between the text's embedding and the summed embedding of `N_G`
 //! key frames of the motion.
+use crate::library::Library;
 use crate::motion::Motion;
 use crate::tokens::Token;
 use serde::{Deserialize, Serialize};
 
 pub mod builtin;
+pub mod cache;
+pub mod encoder;
+pub mod features;
 pub mod onnx;
 pub mod onnx_decoder;
+pub mod train;
 
 pub use builtin::BuiltinScorer;
+pub use encoder::MotionEncoder;
+
+/// Why the configured scorer could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SemanticError {
+    #[error(transparent)]
+    Onnx(#[from] crate::text::onnx::OnnxError),
+    #[error("storing the trained motion encoder: {0}")]
+    CacheWrite(crate::io::IoError),
+}
 
 /// Scores a candidate against the text of its segment.
 pub trait SemanticScorer: Send + Sync {
@@ -19,20 +34,27 @@ pub trait SemanticScorer: Send + Sync {
     fn score(&self, text: &str, tokens: &[Token], motion: &Motion) -> f32;
 }
 
-/// The scorer the settings ask for. The built-in one learns from S_dem
-/// through `encoder`; the ONNX one brings its own text encoder.
+/// The scorer the settings ask for. The built-in one trains its motion
+/// encoder on `library` against `encoder` (cached in `cache_dir`, trained
+/// every time without one); the ONNX one brings its own text encoder.
 pub fn scorer_from_settings(
     settings: &SemanticSettings,
     text: &crate::text::TextSettings,
     encoder: std::sync::Arc<dyn crate::text::TextEncoder>,
-    demonstrations: &crate::tokens::Demonstrations,
-) -> Result<std::sync::Arc<dyn SemanticScorer>, crate::text::onnx::OnnxError> {
+    library: &Library,
+    cache_dir: Option<&std::path::Path>,
+) -> Result<std::sync::Arc<dyn SemanticScorer>, SemanticError> {
     Ok(match settings.scorer {
-        ScorerKind::Builtin => std::sync::Arc::new(BuiltinScorer::new(
-            encoder,
-            demonstrations,
-            settings.key_frames,
-        )),
+        ScorerKind::Builtin => {
+            let model = cache::load_or_train(
+                cache_dir,
+                &library.content_hash(),
+                &library.clips,
+                encoder.as_ref(),
+                settings.key_frames,
+            )?;
+            std::sync::Arc::new(BuiltinScorer::new(encoder, model, settings.key_frames))
+        }
         ScorerKind::Onnx => {
             let dir = settings.model_dir.clone().ok_or_else(|| {
                 crate::text::onnx::OnnxError::Model {
@@ -64,7 +86,8 @@ pub fn key_frames(frames: usize, n: usize) -> Vec<usize> {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ScorerKind {
-    /// Token embeddings learned from the library's labels; no download.
+    /// A motion encoder over the decoded motion's kinematics, trained on the
+    /// active library against the text encoder; no download.
     #[default]
     Builtin,
     /// A CLIP-style image and text encoder pair on rendered key frames.

@@ -1,0 +1,107 @@
+//! R_sem from the motion on real mocap the scorer never saw: the Bandai
+//! Namco clips, labelled by the first part of their file names, scored by the
+//! built-in scorer trained on the built-in library only.
+use icmpg::library::import::{ImportOptions, import_path};
+use icmpg::library::{ActionSet, Library};
+use icmpg::semantic::{SemanticScorer, SemanticSettings, scorer_from_settings};
+use icmpg::text::{TextSettings, encoder_from_settings};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+fn bandai_dir() -> Option<PathBuf> {
+    // The crate's checkout sits beside `shared/`; a worktree sits one level deeper.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let near = PathBuf::from(format!("{root}/../shared/mocap/bandai1"));
+    for candidate in [
+        near.clone(),
+        PathBuf::from(format!("{root}/../../shared/mocap/bandai1")),
+    ] {
+        if candidate.is_dir() {
+            return Some(candidate);
+        }
+    }
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "{} must exist under CI",
+        near.display()
+    );
+    eprintln!("note: {} is absent; skipping", near.display());
+    None
+}
+
+/// The Bandai labels the built-in action set covers, with how a person would
+/// describe each.
+const DESCRIPTIONS: [(&str, &str); 11] = [
+    ("walk", "he walks forward"),
+    ("run", "he runs forward"),
+    ("dash", "he sprints forward"),
+    ("walk-back", "he walks backward"),
+    ("walk-left", "he side steps to the left"),
+    ("walk-right", "he side steps to the right"),
+    ("bow", "he bows"),
+    ("bye", "he waves goodbye"),
+    ("byebye", "he waves both hands"),
+    ("punch", "he punches"),
+    ("kick", "he kicks"),
+];
+
+#[test]
+fn bandai_clips_rank_their_own_description_first() {
+    let Some(dir) = bandai_dir() else { return };
+    let report = import_path(&dir, &ImportOptions::default());
+    assert!(report.failed.is_empty(), "{:?}", report.failed);
+    let text = encoder_from_settings(&TextSettings::default(), ActionSet::builtin()).expect("text");
+    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("semantic-encoder");
+    let scorer: Arc<dyn SemanticScorer> = scorer_from_settings(
+        &SemanticSettings::default(),
+        &TextSettings::default(),
+        text,
+        &Library::builtin(),
+        Some(&cache),
+    )
+    .expect("scorer");
+    let (mut clips, mut first) = (0usize, 0usize);
+    let mut per_label: Vec<(&str, usize, usize)> = Vec::new();
+    let (mut sides, mut sides_right) = (0usize, 0usize);
+    for clip in &report.library.clips {
+        let label = clip.name.split('_').next().unwrap_or("");
+        let Some(own) = DESCRIPTIONS.iter().position(|(l, _)| *l == label) else {
+            continue;
+        };
+        let row: Vec<f32> = DESCRIPTIONS
+            .iter()
+            .map(|(_, d)| scorer.score(d, &[], &clip.motion))
+            .collect();
+        let best = (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+            .unwrap_or(0);
+        clips += 1;
+        first += usize::from(best == own);
+        match per_label.iter_mut().find(|(l, _, _)| *l == label) {
+            Some(entry) => {
+                entry.1 += 1;
+                entry.2 += usize::from(best == own);
+            }
+            None => per_label.push((label, 1, usize::from(best == own))),
+        }
+        // Left against right: which of the two side descriptions wins.
+        if label == "walk-left" || label == "walk-right" {
+            let (left, right) = (row[4], row[5]);
+            sides += 1;
+            sides_right += usize::from((left > right) == (label == "walk-left"));
+        }
+    }
+    let share = first as f32 / clips.max(1) as f32;
+    println!(
+        "Bandai clips ranking their own description first among {}: {first}/{clips} ({:.1}%, chance {:.1}%); per label (clips, first): {per_label:?}; walk-left vs walk-right told apart in {sides_right}/{sides}",
+        DESCRIPTIONS.len(),
+        share * 100.0,
+        100.0 / DESCRIPTIONS.len() as f32
+    );
+    assert!(clips >= 150, "only {clips} covered clips");
+    assert!(share >= 0.35, "{share}");
+    assert!(
+        sides >= 20 && sides_right as f32 >= 0.9 * sides as f32,
+        "{sides_right}/{sides}"
+    );
+}
