@@ -1,8 +1,9 @@
 //! R_sem from the motion on real mocap the scorer never saw: the Bandai
 //! Namco clips, labelled by the first part of their file names, scored by the
 //! built-in scorer trained on the built-in library only.
-use icmpg::library::import::{ImportOptions, import_path};
+use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::library::{ActionSet, Library};
+use icmpg::motion::{Motion, TOOL_FPS};
 use icmpg::semantic::{SemanticScorer, SemanticSettings, scorer_from_settings};
 use icmpg::text::{TextSettings, encoder_from_settings};
 use std::path::PathBuf;
@@ -48,8 +49,22 @@ const DESCRIPTIONS: [(&str, &str); 11] = [
 #[test]
 fn bandai_clips_rank_their_own_description_first() {
     let Some(dir) = bandai_dir() else { return };
-    let report = import_path(&dir, &ImportOptions::default());
-    assert!(report.failed.is_empty(), "{:?}", report.failed);
+    // Read as recorded: every take faces the capture's forward at the start,
+    // so walking left is walking toward the capture's left.
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("folder")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+        .collect();
+    files.sort();
+    let takes: Vec<(String, Motion)> = files
+        .iter()
+        .map(|f| {
+            let name = f.file_stem().expect("stem").to_string_lossy().to_string();
+            let motion = read_bvh(f, &BvhReadOptions::default()).expect("reads");
+            (name, motion.resample(TOOL_FPS))
+        })
+        .collect();
     let text = encoder_from_settings(&TextSettings::default(), ActionSet::builtin()).expect("text");
     let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("semantic-encoder");
     let scorer: Arc<dyn SemanticScorer> = scorer_from_settings(
@@ -63,14 +78,14 @@ fn bandai_clips_rank_their_own_description_first() {
     let (mut clips, mut first) = (0usize, 0usize);
     let mut per_label: Vec<(&str, usize, usize)> = Vec::new();
     let (mut sides, mut sides_right) = (0usize, 0usize);
-    for clip in &report.library.clips {
-        let label = clip.name.split('_').next().unwrap_or("");
+    for (name, motion) in &takes {
+        let label = name.split('_').next().unwrap_or("");
         let Some(own) = DESCRIPTIONS.iter().position(|(l, _)| *l == label) else {
             continue;
         };
         let row: Vec<f32> = DESCRIPTIONS
             .iter()
-            .map(|(_, d)| scorer.score(d, &[], &clip.motion))
+            .map(|(_, d)| scorer.score(d, &[], motion))
             .collect();
         let best = (0..row.len())
             .max_by(|&a, &b| row[a].total_cmp(&row[b]))

@@ -40,6 +40,10 @@ pub struct Row {
     pub fell: bool,
     /// The frame (in the file's frames) the body fell at.
     pub fell_frame: Option<usize>,
+    /// Why the simulation stopped tracking the clip early, when it refused
+    /// a frame (a joint turning faster than a body can); R_phy counts the
+    /// frames after it as 0.
+    pub rejected: Option<String>,
     pub phys_err_mm: KinematicMetrics,
     pub skate_ratio: f32,
     pub r_sem: BTreeMap<String, f32>,
@@ -122,8 +126,9 @@ pub fn read_clip(path: &Path) -> anyhow::Result<Motion> {
     Ok(motion)
 }
 
-/// The report of one file: read, placed on the floor as `library import`
-/// places clips, simulated from its first frame and scored.
+/// The report of one file: read, moved to start over the origin with its
+/// lowest joint on the floor (turned as it was recorded, so "to the left"
+/// keeps its meaning), simulated from its first frame and scored.
 pub fn check_file(
     path: &Path,
     simulator: &Simulator,
@@ -131,15 +136,24 @@ pub fn check_file(
     texts: &[String],
 ) -> anyhow::Result<Row> {
     let raw = read_clip(path)?;
-    let motion = raw.resample(TOOL_FPS).canonicalized();
+    let mut motion = raw.resample(TOOL_FPS);
+    let start = motion.root[0];
+    let floor = motion.lowest_height();
+    for r in &mut motion.root {
+        *r -= glam::Vec3::new(start.x, floor, start.z);
+    }
     let joints = motion.joints();
     let mut state = simulator.initial_state(motion.root[0], &motion.rotations[0]);
-    let (mut reward, mut fell_at) = (0.0f32, None);
+    let (mut reward, mut fell_at, mut rejected) = (0.0f32, None, None);
     for start in (0..motion.len()).step_by(CHUNK_FRAMES) {
         let piece = motion.slice(start..(start + CHUNK_FRAMES).min(motion.len()));
-        let rollout = simulator
-            .rollout(&state, &piece)
-            .with_context(|| format!("{}: simulating from frame {start}", path.display()))?;
+        let rollout = match simulator.rollout(&state, &piece) {
+            Ok(r) => r,
+            Err(e) => {
+                rejected = Some(format!("from frame {start} (at 30 fps): {e}"));
+                break;
+            }
+        };
         reward += rollout.rewards.iter().sum::<f32>();
         if rollout.fell {
             fell_at = Some(start + rollout.simulated.len().saturating_sub(1));
@@ -165,6 +179,7 @@ pub fn check_file(
         fell: fell_at.is_some(),
         fell_frame: fell_at
             .map(|f| ((f as f32 * to_file_frame).round() as usize).min(raw.len() - 1)),
+        rejected,
         phys_err_mm: kinematic_metrics(&joints, motion.fps),
         skate_ratio: skate_ratio(&joints, motion.fps),
         r_sem,
@@ -190,6 +205,9 @@ fn print_row(row: &Row) {
         row.phys_err_mm.skate,
         row.skate_ratio
     );
+    if let Some(why) = &row.rejected {
+        println!("    the simulation stopped tracking {why}");
+    }
     for (text, score) in &row.r_sem {
         let best = row.best_text.as_deref() == Some(text.as_str());
         println!(

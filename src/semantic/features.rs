@@ -7,6 +7,10 @@
 //! body's heading frame at the window centre (x to the body's left, z
 //! forward), so the features do not depend on where the body stands or which
 //! way it faces, but do tell left from right and forward from backward.
+//! The direction of travel and the facing in the motion's own frame are
+//! kept as well: "walks to the left" is to the left of where the clip (or
+//! the session) started facing, which a body that turned first and then
+//! walked straight shows only there.
 use super::key_frames;
 use crate::motion::JointPositions;
 use crate::motion::skeleton::joint;
@@ -15,7 +19,7 @@ use glam::Vec3;
 /// Length of a key window.
 pub const WINDOW_SECONDS: f32 = 0.5;
 /// Numbers per key window.
-pub const WINDOW_DIM: usize = 3 * 21 + 3 * 21 + 21 + 3 + 1 + 1 + HEIGHT_JOINTS.len() + 2;
+pub const WINDOW_DIM: usize = 3 * 21 + 3 * 21 + 21 + 3 + 1 + 1 + 4 + HEIGHT_JOINTS.len() + 2;
 
 /// Joints whose height above the floor is a feature: pelvis, head, wrists, feet.
 const HEIGHT_JOINTS: [usize; 6] = [
@@ -116,7 +120,13 @@ fn window(
     let mut turn = yaw(last) - yaw(first);
     turn = (turn + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
     out[at + 4] = turn / seconds;
-    at += 5;
+    let travel = last[joint::PELVIS] - first[joint::PELVIS];
+    let facing = yaw(centre);
+    out[at + 5] = travel.x / seconds;
+    out[at + 6] = travel.z / seconds;
+    out[at + 7] = facing.sin();
+    out[at + 8] = facing.cos();
+    at += 9;
     for &j in &HEIGHT_JOINTS {
         out[at] = span.iter().map(|p| p[j].y).sum::<f32>() / n - floor;
         at += 1;
