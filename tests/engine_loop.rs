@@ -241,10 +241,14 @@ fn the_default_epsilon_follows_its_rule_on_the_library() {
         "matched kept {}",
         share(&c.matched, eps)
     );
+    // Mismatches (the next action in the set, often a near neighbour) score
+    // lower than true matches on the whole.
+    let median = |v: &[f32]| icmpg::mpg::epsilon::Calibration::quantile(v, 0.5);
     assert!(
-        share(&c.mismatched, eps) <= 0.5,
-        "mismatched kept {}",
-        share(&c.mismatched, eps)
+        median(&c.matched) > median(&c.mismatched) + 0.1,
+        "matched median {} against mismatched {}",
+        median(&c.matched),
+        median(&c.mismatched)
     );
     assert!(
         (c.epsilon() - eps).abs() <= 0.1,
