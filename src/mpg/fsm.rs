@@ -1242,7 +1242,13 @@ mod tests {
 
     #[test]
     fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
-        let mut m = Machine::new(session("kick", MpgSettings::default()));
+        let mut m = Machine::new(session(
+            "kick",
+            MpgSettings {
+                epsilon: 0.4,
+                ..MpgSettings::default()
+            },
+        ));
         let mut w = World::new(vec![seg("he kicks", 32)]);
         let mut calls = 0;
         // Every attempt is below epsilon; the second attempt is the best.
@@ -1266,7 +1272,13 @@ mod tests {
 
     #[test]
     fn a_retrigger_that_succeeds_is_not_flagged() {
-        let mut m = Machine::new(session("kick", MpgSettings::default()));
+        let mut m = Machine::new(session(
+            "kick",
+            MpgSettings {
+                epsilon: 0.4,
+                ..MpgSettings::default()
+            },
+        ));
         let mut w = World::new(vec![seg("he kicks", 32)]);
         let mut calls = 0;
         w.sem = Box::new(move |_| {
