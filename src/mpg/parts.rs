@@ -10,7 +10,6 @@ use crate::llm::{Demonstration, Generator, LlmError, Planner, Proposals};
 use crate::motion::{Motion, Pose, Skeleton};
 use crate::physics::{SimState, Simulator};
 use crate::semantic::{SemanticScorer, SemanticSettings};
-use crate::text::onnx::OnnxError;
 use crate::text::{SemAligner, TextError};
 use crate::tokens::cache::{cache_path, load_or_train};
 use crate::tokens::{Codebook, Demonstrations, LabelledClip, Token, TokensError, teaches};
@@ -29,7 +28,7 @@ pub enum PartsError {
     #[error(transparent)]
     Text(#[from] TextError),
     #[error(transparent)]
-    Scorer(#[from] OnnxError),
+    Scorer(#[from] crate::semantic::SemanticError),
     #[error(transparent)]
     Backend(#[from] LlmError),
 }
@@ -70,7 +69,7 @@ impl Parts {
         Parts::build_in(config, crate::io::paths::cache_dir().as_deref())
     }
 
-    /// As `from_config`, with the codebook cached in `cache_dir`.
+    /// As `from_config`, with the codebook and the motion encoder cached in `cache_dir`.
     pub fn build(config: &Config, cache_dir: &Path) -> Result<Parts, PartsError> {
         Parts::build_in(config, Some(cache_dir))
     }
@@ -89,7 +88,7 @@ impl Parts {
             }
             None => (Codebook::train(&motions(), &config.codebook), false),
         };
-        let mut parts = Parts::assemble(config, active, codebook)?;
+        let mut parts = Parts::assemble(config, active, codebook, cache_dir)?;
         parts.build = BuildReport {
             from_cache,
             elapsed: started.elapsed(),
@@ -101,6 +100,7 @@ impl Parts {
         config: &Config,
         active: ActiveLibrary,
         codebook: Codebook,
+        cache_dir: Option<&Path>,
     ) -> Result<Parts, PartsError> {
         let clips = active.tagged.iter().map(|c| LabelledClip {
             text: &c.text,
@@ -125,7 +125,8 @@ impl Parts {
             &semantic,
             &config.text,
             encoder,
-            &demonstrations,
+            &active.library,
+            cache_dir,
         )?;
         let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
         let (planner, generator) = crate::llm::backend::from_settings(
