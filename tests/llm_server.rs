@@ -84,6 +84,7 @@ fn request(candidates: usize) -> GenerateRequest {
         s_dem: vec![Demonstration {
             text: "he hops".into(),
             action: Some("jump".into()),
+            side: None,
             tokens: vec![5, 6, 9],
         }],
         vocabulary: 16,

@@ -33,6 +33,7 @@ fn setup() -> &'static Setup {
                 .map(|c| Demonstration {
                     text: c.text.clone(),
                     action: c.action.clone(),
+                    side: None,
                     tokens: codebook.encode(&c.motion),
                 })
                 .collect(),

@@ -119,6 +119,9 @@ pub struct SegmentReport {
     pub action: String,
     pub frames: usize,
     pub flagged: bool,
+    /// Side, count, postures, inserted, warnings, prop, as planned.
+    #[serde(flatten)]
+    pub detail: icmpg::llm::SegmentDetail,
 }
 
 /// What `--json` prints (and a `.json` output holds).
@@ -153,6 +156,7 @@ impl Report {
                     action: x.action.clone(),
                     frames: x.frames,
                     flagged: x.flagged,
+                    detail: x.detail.clone(),
                 })
                 .collect(),
             frames: outcome.motion.len(),
@@ -164,7 +168,19 @@ impl Report {
             phys_err_mm: outcome.metrics,
             elapsed_ms: outcome.elapsed.as_secs_f64() * 1000.0,
             settings: s.settings.clone(),
-            warnings: outcome.warnings.clone(),
+            // The plan's approximations first, then what the run met.
+            warnings: s
+                .segments
+                .iter()
+                .enumerate()
+                .flat_map(|(i, x)| {
+                    x.detail
+                        .warnings
+                        .iter()
+                        .map(move |w| format!("segment {}: {w}", i + 1))
+                })
+                .chain(outcome.warnings.iter().cloned())
+                .collect(),
         }
     }
 }

@@ -116,6 +116,7 @@ pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         .map(|e| Demonstration {
             text: e.text.clone(),
             action: Some(e.action.clone()),
+            side: None,
             tokens: Vec::new(),
         })
         .collect();

@@ -1,8 +1,25 @@
 //! The atomic action set: the verbs the planner may use and the library authors,
 //! shipped as data in `assets/actions.toml`.
 
+use crate::llm::Posture;
 use serde::{Deserialize, Serialize};
 use std::sync::LazyLock;
+
+/// How an action leaves the body: the posture it starts from and ends in,
+/// and whether it is the posture's idle (holding it, breathing).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Postures {
+    pub start: Posture,
+    pub end: Posture,
+    pub idle: bool,
+}
+
+impl Postures {
+    /// Does the action take the body from one posture to another?
+    pub fn is_transition(&self) -> bool {
+        self.start != self.end
+    }
+}
 
 /// One atomic action.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +45,25 @@ pub struct Action {
     pub amplitude: [f32; 2],
     /// Accepted range of repetitions.
     pub count: [u32; 2],
+    /// Posture the action starts from (standing unless set).
+    #[serde(default)]
+    pub start: Posture,
+    /// Posture the action ends in (standing unless set).
+    #[serde(default)]
+    pub end: Posture,
+    /// Holding its posture: what a wait, a rest or a hold becomes there.
+    #[serde(default)]
+    pub idle: bool,
+}
+
+impl Action {
+    pub fn postures(&self) -> Postures {
+        Postures {
+            start: self.start,
+            end: self.end,
+            idle: self.idle,
+        }
+    }
 }
 
 /// The whole action set, in file order.
@@ -99,6 +135,9 @@ impl ActionSet {
                 return Err(invalid(
                     "parameter ranges must be positive and ordered [low, high]",
                 ));
+            }
+            if a.idle && a.start != a.end {
+                return Err(invalid("an idle must start and end in the same posture"));
             }
         }
         Ok(set)

@@ -5,7 +5,7 @@
 //! one confused reply never stops a session. A server that does not answer is
 //! an error: the person has to know.
 use crate::llm::client::{ChatClient, ChatMessage, Sampling};
-use crate::llm::offline::{OfflineGenerator, OfflinePlanner, planner};
+use crate::llm::offline::{OfflineGenerator, OfflinePlanner, repair};
 use crate::llm::parse::{self, ReplyError};
 use crate::llm::prompt::{Templates, fine_tuned_prompt};
 use crate::llm::{
@@ -77,11 +77,9 @@ impl OpenAiPlanner {
                 found.name
             ))
         };
-        let frames = planner::segment_frames(found.frames, &planner::extent(&text));
-        Some(Segment {
-            flag,
-            ..Segment::new(text, found.name, frames)
-        })
+        let mut segment = self.offline.segment_from(&found, text.clone(), &text);
+        segment.flag = flag;
+        Some(segment)
     }
 }
 
@@ -122,10 +120,13 @@ impl Planner for OpenAiPlanner {
                 if segments.is_empty() {
                     return Err(LlmError::NoAction(read.motions.join(", ")));
                 }
-                Ok(Plan {
+                // The model's plan keeps the same posture rules as the offline one.
+                let mut plan = Plan {
                     segments,
                     cot: read.cot,
-                })
+                };
+                repair(&mut plan, self.offline.actions());
+                Ok(plan)
             }
             Err(err) => {
                 let mut plan = self.offline.plan_text(text)?;

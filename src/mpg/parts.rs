@@ -27,6 +27,8 @@ pub enum PartsError {
     Scorer(#[from] OnnxError),
     #[error(transparent)]
     Backend(#[from] LlmError),
+    #[error(transparent)]
+    Lexicon(#[from] crate::llm::offline::LexiconError),
 }
 
 /// The library, codebook, demonstrations, retrieval index, scorer, planner,
@@ -88,10 +90,12 @@ impl Parts {
             encoder,
             &demonstrations,
         )?;
-        let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
+        let config_dir = crate::io::paths::config_dir();
+        let prompt_dir = config_dir.as_ref().map(|d| d.join("prompts"));
+        let lexicon = crate::llm::offline::Lexicon::load(config_dir.as_deref())?;
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            ActionIndex::from_action_set(actions),
+            ActionIndex::from_action_set_with(actions, lexicon)?,
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
         let hash = library.content_hash();
@@ -138,11 +142,7 @@ impl Parts {
         self.aligner
             .retrieve(text, k)
             .into_iter()
-            .map(|d| Demonstration {
-                text: d.text.clone(),
-                action: d.action.clone(),
-                tokens: d.tokens.clone(),
-            })
+            .cloned()
             .collect()
     }
 

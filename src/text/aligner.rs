@@ -369,6 +369,7 @@ mod tests {
         Demonstration {
             text: text.to_string(),
             action: Some(action.to_string()),
+            side: None,
             tokens: vec![1, 2],
         }
     }

@@ -3,7 +3,9 @@
 //! tokens (the S_dem bank SemAligner retrieves from).
 
 use super::{Codebook, Token};
-use crate::library::Library;
+use crate::library::actions::ActionSet;
+use crate::library::{Clip, Library, authored};
+use crate::llm::Side;
 use crate::motion::Motion;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -17,6 +19,9 @@ pub const A_DEM_TOKENS: usize = 8;
 pub struct Demonstration {
     pub text: String,
     pub action: Option<String>,
+    /// The working side of a one-sided action's clip, when known.
+    #[serde(default)]
+    pub side: Option<Side>,
     pub tokens: Vec<Token>,
 }
 
@@ -32,6 +37,7 @@ pub struct Demonstrations {
 pub struct LabelledClip<'a> {
     pub text: &'a str,
     pub action: Option<&'a str>,
+    pub side: Option<Side>,
     pub motion: &'a Motion,
 }
 
@@ -59,6 +65,7 @@ impl Demonstrations {
             demos.s_dem.push(Demonstration {
                 text: text.to_string(),
                 action: clip.action.map(str::to_string),
+                side: clip.side,
                 tokens,
             });
         }
@@ -70,6 +77,7 @@ impl Demonstrations {
         let clips = library.clips.iter().map(|c| LabelledClip {
             text: &c.text,
             action: c.action.as_deref(),
+            side: side_of(c),
             motion: &c.motion,
         });
         Demonstrations::from_clips(clips, codebook)
@@ -82,6 +90,23 @@ impl Demonstrations {
             .map(|(a, t)| (a.clone(), t.clone()))
             .collect()
     }
+}
+
+/// The side a built-in clip of a one-sided action works with: the side of
+/// the variation it was authored from (its name is the action's id and the
+/// variation's label).
+fn side_of(clip: &Clip) -> Option<Side> {
+    let def = ActionSet::builtin().get(clip.action.as_deref()?)?;
+    if !def.sided {
+        return None;
+    }
+    let variation = authored::variations(def)
+        .into_iter()
+        .find(|v| clip.name == format!("{}_{}", def.name, v.label))?;
+    Some(match variation.params.side {
+        authored::Side::Left => Side::Left,
+        authored::Side::Right => Side::Right,
+    })
 }
 
 #[cfg(test)]
@@ -112,6 +137,7 @@ mod tests {
             clips.iter().map(|(text, action, motion)| LabelledClip {
                 text,
                 action: *action,
+                side: None,
                 motion,
             }),
             &book,
@@ -124,5 +150,22 @@ mod tests {
         );
         assert_eq!(demos.s_dem[2].tokens, book.encode(&squat));
         assert_eq!(demos.a_dem_list()[0].0, "squat");
+    }
+
+    #[test]
+    fn built_in_clips_of_one_sided_actions_know_their_side() {
+        let library = Library::builtin();
+        let of = |action: &str| -> Vec<Option<Side>> {
+            library
+                .clips
+                .iter()
+                .filter(|c| c.action.as_deref() == Some(action))
+                .map(side_of)
+                .collect()
+        };
+        let waves = of("wave");
+        assert!(waves.contains(&Some(Side::Left)) && waves.contains(&Some(Side::Right)));
+        assert!(waves.iter().all(Option::is_some), "{waves:?}");
+        assert!(of("walk_forward").iter().all(Option::is_none));
     }
 }

@@ -72,6 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|t| Demonstration {
             text: t.clone(),
             action: None,
+            side: None,
             tokens: Vec::new(),
         })
         .collect();

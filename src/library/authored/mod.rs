@@ -12,6 +12,7 @@ mod jumps;
 mod locomotion;
 mod lower_body;
 pub mod pose;
+mod postures;
 mod steps;
 mod upper_body;
 mod whole_body;
@@ -151,6 +152,7 @@ pub fn generate(action: &str, params: &ActionParams) -> Result<Motion, LibraryEr
         .or_else(|| lower_body::author(action, &spec))
         .or_else(|| upper_body::author(action, &spec))
         .or_else(|| whole_body::author(action, &spec))
+        .or_else(|| postures::author(action, &spec))
         .ok_or_else(|| LibraryError::UnknownAction(action.to_string()))?;
     Ok(to_origin(motion))
 }
@@ -326,8 +328,9 @@ mod tests {
                 m.root[0].x.abs() < 1e-5 && m.root[0].z.abs() < 1e-5,
                 "{name} starts at the origin"
             );
-            let fwd = m.rotations[0][0] * Vec3::Z;
-            assert!(fwd.z > 0.9, "{name} starts facing +Z: {fwd}");
+            // Facing read from the pelvis's left, which stays level lying down.
+            let left = m.rotations[0][0] * Vec3::X;
+            assert!(left.x > 0.9, "{name} starts facing +Z: its left is {left}");
             for (i, j) in m.joints().iter().enumerate() {
                 let low = j.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
                 assert!(

@@ -8,235 +8,15 @@
 //! phrasing words it shares. Words are stemmed, and a clause's everyday words
 //! gain the action set's words they stand for ("strolls", "goes" gain "walk"),
 //! which count for less than the clause's own words.
-use crate::library::actions::ActionSet;
+use super::lexicon::{Lexicon, LexiconError};
+use crate::library::actions::{ActionSet, Postures};
 use crate::text::{TextEncoder, cosine};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
-/// Spellings of one meaning, made one on both sides (the clause and the
-/// action set's own text). Left: a stem as [`stem`] makes it.
-const SAME: &[(&str, &str)] = &[
-    ("backward", "back"),
-    ("ahead", "forward"),
-    ("sideway", "side"),
-    ("clockwis", "right"),
-    ("counterclockwis", "left"),
-    ("anticlockwis", "left"),
-    ("uturn", "turn"),
-    ("shov", "push"),
-    ("goe", "go"),
-    ("sid", "side"),
-    ("wav", "wave"),
-    ("waw", "wave"),
-    ("rais", "raise"),
-    ("danc", "dance"),
-    ("squatt", "squat"),
-    ("squad", "squat"),
-    ("sitt", "sit"),
-    ("clapp", "clap"),
-    ("jogg", "jog"),
-    ("spinn", "spin"),
-    ("tipto", "tiptoe"),
-    ("shuffl", "shuffle"),
-    ("stumbl", "stumble"),
-    ("upstair", "stair"),
-    ("ran", "run"),
-    ("went", "go"),
-    ("threw", "throw"),
-    ("sat", "sit"),
-    ("stood", "stand"),
-    ("knelt", "kneel"),
-    ("bent", "bend"),
-];
-
-/// Everyday words a clause may use for the action set's verbs: the clause
-/// keeps its own word and gains these. Left: a stem after [`SAME`].
-const ALSO: &[(&str, &str)] = &[
-    ("stroll", "walk"),
-    ("go", "walk"),
-    ("wander", "walk"),
-    ("pace", "walk"),
-    ("stumble", "walk"),
-    ("stagger", "walk"),
-    ("limp", "walk"),
-    ("proce", "walk"),
-    ("mov", "walk"),
-    ("step", "walk"),
-    ("hurr", "run"),
-    ("leap", "jump"),
-    ("greet", "wave"),
-    ("salut", "wave"),
-    ("boxing", "box punch"),
-    ("box", "punch"),
-    ("grab", "reach"),
-    ("pick", "reach"),
-    ("lift", "raise"),
-    ("rotat", "turn"),
-    ("twirl", "spin"),
-    ("crouch", "squat"),
-    ("tilt", "lean"),
-    ("stair", "climb"),
-    ("ladder", "climb"),
-    ("glanc", "look"),
-    ("observ", "look"),
-    ("straight", "forward"),
-    ("stop", "stand still"),
-    ("wait", "stand still"),
-    ("return", "walk back"),
-    // A push is answered by steps: the body recovers its balance.
-    ("push", "walk"),
-    ("circulat", "walk"),
-];
-
-/// Word pairs that mean what neither word means alone: lifting a foot is
-/// balancing on one leg, not lifting a box; a step to the side is a sidestep.
-const TOGETHER: &[(&str, &str, &str)] = &[
-    ("lift", "foot", "balance one leg"),
-    ("lift", "leg", "balance one leg"),
-    ("raise", "foot", "balance one leg"),
-    ("raise", "leg", "balance one leg"),
-    ("raise", "knee", "balance one leg"),
-    ("touch", "floor", "bend forward"),
-    ("touch", "ground", "bend forward"),
-    ("step", "side", "sidestep"),
-    ("step", "lateral", "sidestep"),
-    ("push", "left", "sidestep"),
-    ("push", "right", "sidestep"),
-    ("push", "side", "sidestep"),
-    ("push", "lateral", "sidestep"),
-    ("mov", "lateral", "sidestep"),
-    ("go", "lateral", "sidestep"),
-    ("mov", "hand", "wave"),
-    ("circl", "hand", "wave"),
-    ("get", "back", "walk back"),
-    ("get", "kne", "kneel"),
-    ("go", "kne", "kneel"),
-    ("get", "up", "stand up"),
-];
-
-/// Light verbs take their meaning from the words around them ("goes down on
-/// one knee", "gets up"), so they head no synonym: alone they would pull every
-/// "goes" and "gets" to that action.
-const LIGHT_VERBS: &[&str] = &["go", "get"];
-
-/// Words for the one who moves: a participle just before one describes the
-/// subject ("a walking person is pushed"), it is not the clause's action.
-const SUBJECTS: &[&str] = &["person", "human", "man", "woman", "subject", "figure"];
-
-/// Words that say where, never what.
-const DIRECTIONS: &[&str] = &[
-    "forward", "back", "left", "right", "side", "up", "down", "around", "front",
-];
-
-/// Body parts say with what, never what: "hands up" names no action "hand".
-const BODY_PARTS: &[&str] = &["hand", "arm", "leg", "foot", "feet", "knee", "head", "toe"];
-
-/// Words that carry no action: subjects, articles, auxiliaries, light verbs.
-const STOPWORDS: &[&str] = &[
-    "a",
-    "an",
-    "the",
-    "person",
-    "persons",
-    "human",
-    "huiman",
-    "man",
-    "woman",
-    "someone",
-    "somebody",
-    "subject",
-    "he",
-    "she",
-    "they",
-    "it",
-    "his",
-    "her",
-    "their",
-    "its",
-    "him",
-    "them",
-    "is",
-    "are",
-    "was",
-    "were",
-    "be",
-    "been",
-    "being",
-    "does",
-    "do",
-    "did",
-    "doe",
-    "with",
-    "to",
-    "of",
-    "in",
-    "on",
-    "at",
-    "by",
-    "into",
-    "onto",
-    "for",
-    "as",
-    "and",
-    "or",
-    "then",
-    "that",
-    "this",
-    "which",
-    "who",
-    "while",
-    "also",
-    "again",
-    "very",
-    "slowly",
-    "quickly",
-    "fast",
-    "slow",
-    "some",
-    "few",
-    "couple",
-    "time",
-    "times",
-    "once",
-    "twice",
-    "motion",
-    "movement",
-    "using",
-    "himself",
-    "herself",
-    "own",
-    "self",
-    "object",
-    "something",
-    "thing",
-    "way",
-    "like",
-    "so",
-    "there",
-    "here",
-    "has",
-    "have",
-    "had",
-    "will",
-    "would",
-    "can",
-    "could",
-    "make",
-    "mak",
-    "perform",
-    "perfom",
-    "doing",
-    "bit",
-    "little",
-    "place",
-    "take",
-    "tak",
-    "keep",
-    "kep",
-];
-
 /// Stems a word so that inflections meet: "waving", "waves", "wave" -> "wave".
-pub fn stem(word: &str) -> String {
+/// `same` makes spellings of one meaning one ("stood" -> "stand").
+pub fn stem(word: &str, same: &BTreeMap<String, String>) -> String {
     let w = word.to_lowercase();
     let mut s = w.as_str();
     for suffix in ["ing", "ed", "es", "s"] {
@@ -257,69 +37,213 @@ pub fn stem(word: &str) -> String {
     if n > 3 && bytes[n - 1] == bytes[n - 2] && !b"aeiouls".contains(&bytes[n - 1]) {
         out.pop();
     }
-    match SAME.iter().find(|(from, _)| *from == out) {
-        Some((_, to)) => to.to_string(),
-        None => out,
+    same.get(&out).cloned().unwrap_or(out)
+}
+
+/// Most letters an unknown word may differ from a known one and still be
+/// read as it, by the word's length: short words are too easily another word.
+fn spelling_tolerance(len: usize) -> usize {
+    match len {
+        0..=3 => 0,
+        4..=6 => 1,
+        _ => 2,
     }
 }
 
-/// The content words of a text, stemmed: hyphens joined ("counter-clockwise"),
-/// stopwords and numbers removed, and a direction after "from" read as where a
-/// force came from, not where the body goes: "from the left", "from the
-/// right" or "from the side" becomes "lateral", "from the back" nothing.
-fn stems(text: &str) -> Vec<String> {
-    let lower = text.to_lowercase().replace('-', "");
-    let words: Vec<&str> = lower
-        .split(|c: char| !c.is_ascii_alphabetic())
-        .filter(|w| !w.is_empty())
-        .collect();
-    let mut out = Vec::new();
-    let mut after_from = false;
-    for (i, &word) in words.iter().enumerate() {
-        let next = words.get(i + 1).copied();
-        if word == "from" {
-            after_from = true;
-            continue;
-        }
-        if STOPWORDS.contains(&word) {
-            continue;
-        }
-        let describes_subject =
-            word.ends_with("ing") && next.is_some_and(|n| SUBJECTS.contains(&n));
-        // "looks like he fell" says how it seems, not that he looks around.
-        let seems = next == Some("like") && stem(word) == "look";
-        if describes_subject || seems {
-            after_from = false;
-            continue;
-        }
-        // "to the front" is a way to go; "in front of him" is a place.
-        let stemmed = if word == "front" && i >= 2 && words[i - 2] == "to" {
-            "forward".to_string()
-        } else {
-            stem(word)
+/// The words a clause is read with: the lexicon, and every word the action
+/// set and the lexicon know (an unknown word near one of them is a misspelling).
+#[derive(Debug, Clone)]
+struct Reader {
+    lexicon: Arc<Lexicon>,
+    /// Every known word as written.
+    known: BTreeSet<String>,
+    /// Every known word's stem.
+    known_stems: BTreeSet<String>,
+}
+
+impl Reader {
+    fn new(lexicon: Arc<Lexicon>) -> Reader {
+        let mut reader = Reader {
+            known: BTreeSet::new(),
+            known_stems: BTreeSet::new(),
+            lexicon,
         };
-        let source = after_from && DIRECTIONS.contains(&stemmed.as_str());
-        after_from = false;
-        if source {
-            if matches!(stemmed.as_str(), "left" | "right" | "side") {
-                out.push("lateral".to_string());
-            }
-        } else if !STOPWORDS.contains(&stemmed.as_str()) {
-            // "to the left", "to his right": the body goes sideways.
-            let sideways = matches!(stemmed.as_str(), "left" | "right")
-                && words[..i].iter().rev().take(2).any(|w| *w == "to");
-            out.push(stemmed);
-            if sideways {
-                out.push("lateral".to_string());
-            }
+        let l = reader.lexicon.clone();
+        let lists = [&l.stopwords, &l.subjects, &l.directions, &l.body_parts];
+        let words: Vec<String> = lists.into_iter().flatten().cloned().collect();
+        reader.learn(&words.join(" "));
+        reader.learn(&super::planner::planner_words());
+        let stems = l
+            .same
+            .iter()
+            .flat_map(|(a, b)| [a, b])
+            .chain(l.also.keys())
+            .chain(l.together.iter().flat_map(|(p, _)| p))
+            .chain(l.lacking.keys())
+            .cloned();
+        reader.known_stems.extend(stems);
+        reader
+    }
+
+    /// Adds the words of a text to the known ones.
+    fn learn(&mut self, text: &str) {
+        for word in split_words(&text.to_lowercase().replace('-', "")) {
+            self.known_stems.insert(stem(word, &self.lexicon.same));
+            self.known.insert(word.to_string());
         }
     }
-    out
+
+    fn stem(&self, word: &str) -> String {
+        stem(word, &self.lexicon.same)
+    }
+
+    /// The known word an unknown one misspells: the nearest within the
+    /// tolerance, starting with the same letter (typos rarely hit the first),
+    /// and only when no other is as near.
+    fn respelled(&self, word: &str) -> Option<String> {
+        if self.known.contains(word) || self.known_stems.contains(&self.stem(word)) {
+            return None;
+        }
+        let limit = spelling_tolerance(word.len());
+        if limit == 0 {
+            return None;
+        }
+        let first = word.chars().next()?;
+        let mut best: Option<(usize, &String)> = None;
+        let mut tied = false;
+        for known in self.known.iter().filter(|k| k.starts_with(first)) {
+            let d = strsim::osa_distance(word, known);
+            if d > limit {
+                continue;
+            }
+            match best {
+                Some((b, _)) if d > b => {}
+                Some((b, _)) if d == b => tied = true,
+                _ => {
+                    best = Some((d, known));
+                    tied = false;
+                }
+            }
+        }
+        best.filter(|_| !tied).map(|(_, k)| k.clone())
+    }
+
+    /// The misspelt words of a clause and how they are read.
+    fn respellings(&self, clause: &str) -> Vec<(String, String)> {
+        split_words(&clause.to_lowercase().replace('-', ""))
+            .into_iter()
+            .filter_map(|w| self.respelled(w).map(|k| (w.to_string(), k)))
+            .collect()
+    }
+
+    /// The content words of a text, stemmed: hyphens joined
+    /// ("counter-clockwise"), misspellings read as the word meant (when
+    /// `respell`), stopwords and numbers removed, runs of stems the lexicon
+    /// names read as it says, and a direction after "from" read as where a
+    /// force came from, not where the body goes: "from the left", "from the
+    /// right" or "from the side" becomes "lateral", "from the back" nothing.
+    fn stems(&self, text: &str, respell: bool) -> Vec<String> {
+        let l = &self.lexicon;
+        let lower = text.to_lowercase().replace('-', "");
+        let words: Vec<String> = split_words(&lower)
+            .into_iter()
+            .map(|w| match respell.then(|| self.respelled(w)).flatten() {
+                Some(known) => known,
+                None => w.to_string(),
+            })
+            .collect();
+        let mut out = Vec::new();
+        let mut after_from = false;
+        for (i, word) in words.iter().enumerate() {
+            let word = word.as_str();
+            let next = words.get(i + 1).map(String::as_str);
+            if word == "from" {
+                after_from = true;
+                continue;
+            }
+            if l.stopwords.contains(word) {
+                continue;
+            }
+            let describes_subject =
+                word.ends_with("ing") && next.is_some_and(|n| l.subjects.contains(n));
+            // "looks like he fell" says how it seems, not that he looks around.
+            let seems = next == Some("like") && self.stem(word) == "look";
+            if describes_subject || seems {
+                after_from = false;
+                continue;
+            }
+            // "to the front" is a way to go; "in front of him" is a place.
+            let stemmed = if word == "front" && i >= 2 && words[i - 2] == "to" {
+                "forward".to_string()
+            } else {
+                self.stem(word)
+            };
+            let source = after_from && l.directions.contains(&stemmed);
+            after_from = false;
+            if source {
+                if matches!(stemmed.as_str(), "left" | "right" | "side") {
+                    out.push("lateral".to_string());
+                }
+            } else if !l.stopwords.contains(&stemmed) {
+                // "to the left", "to his right": the body goes sideways.
+                let sideways = matches!(stemmed.as_str(), "left" | "right")
+                    && words[..i].iter().rev().take(2).any(|w| w == "to");
+                out.push(stemmed);
+                if sideways {
+                    out.push("lateral".to_string());
+                }
+            }
+        }
+        self.rephrased(out)
+    }
+
+    /// Runs of stems the lexicon reads as other runs ("get back up" -> "get up").
+    fn rephrased(&self, stems: Vec<String>) -> Vec<String> {
+        let mut out = Vec::with_capacity(stems.len());
+        let mut i = 0;
+        'at: while i < stems.len() {
+            for (run, read) in &self.lexicon.phrases {
+                if stems[i..].starts_with(run) {
+                    out.extend(read.iter().cloned());
+                    i += run.len();
+                    continue 'at;
+                }
+            }
+            out.push(stems[i].clone());
+            i += 1;
+        }
+        out
+    }
+
+    /// Can this word name an action (not a direction, not a body part)?
+    fn can_head(&self, word: &str) -> bool {
+        !self.lexicon.directions.contains(word) && !self.lexicon.body_parts.contains(word)
+    }
+
+    /// A clause's own words and the action-set words they stand for.
+    fn clause(&self, clause: &str) -> ClauseWords {
+        let own: BTreeSet<String> = self.stems(clause, true).into_iter().collect();
+        let mut gained = BTreeSet::new();
+        for (from, to) in &self.lexicon.also {
+            if own.contains(from) {
+                gained.extend(to.iter().map(|w| self.stem(w)));
+            }
+        }
+        for ([a, b], to) in &self.lexicon.together {
+            if own.contains(a) && own.contains(b) {
+                gained.extend(to.iter().map(|w| self.stem(w)));
+            }
+        }
+        gained.retain(|w| !own.contains(w));
+        ClauseWords { own, gained }
+    }
 }
 
-/// Can this word name an action (not a direction, not a body part)?
-fn can_head(word: &str) -> bool {
-    !DIRECTIONS.contains(&word) && !BODY_PARTS.contains(&word)
+/// The alphabetic words of a lowercased text.
+fn split_words(text: &str) -> Vec<&str> {
+    text.split(|c: char| !c.is_ascii_alphabetic())
+        .filter(|w| !w.is_empty())
+        .collect()
 }
 
 /// A clause's own words and the action-set words they stand for.
@@ -330,23 +254,6 @@ struct ClauseWords {
 }
 
 impl ClauseWords {
-    fn new(clause: &str) -> ClauseWords {
-        let own: BTreeSet<String> = stems(clause).into_iter().collect();
-        let mut gained = BTreeSet::new();
-        for (from, to) in ALSO {
-            if own.contains(*from) {
-                gained.extend(to.split(' ').map(stem));
-            }
-        }
-        for (a, b, to) in TOGETHER {
-            if own.contains(*a) && own.contains(*b) {
-                gained.extend(to.split(' ').map(stem));
-            }
-        }
-        gained.retain(|w| !own.contains(w));
-        ClauseWords { own, gained }
-    }
-
     fn has(&self, word: &str) -> bool {
         self.own.contains(word) || self.gained.contains(word)
     }
@@ -364,6 +271,20 @@ struct IndexedAction {
     bag: BTreeSet<String>,
     /// The verb, synonyms and phrasings, for the text encoder.
     text: String,
+    postures: Postures,
+}
+
+impl IndexedAction {
+    fn matched(&self, score: f32, by_head: bool) -> ActionMatch {
+        ActionMatch {
+            name: self.name.clone(),
+            verb: self.verb.clone(),
+            frames: self.frames,
+            sided: self.sided,
+            score,
+            by_head,
+        }
+    }
 }
 
 /// The best action for a clause and how sure the match is.
@@ -394,8 +315,9 @@ impl std::fmt::Debug for Embedded {
 }
 
 /// The action set as the planner matches against it.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ActionIndex {
+    reader: Reader,
     actions: Vec<IndexedAction>,
     /// How many actions have each word as a head (of their verb or of a
     /// synonym): a synonym head many share names none of them surely.
@@ -424,9 +346,26 @@ const SIDED_FIT: f32 = 0.3;
 /// call it a match when the words named none.
 const MIN_COSINE: f32 = 0.35;
 
+impl Default for ActionIndex {
+    fn default() -> ActionIndex {
+        ActionIndex::new()
+    }
+}
+
 impl ActionIndex {
+    /// An empty index read with the built-in lexicon.
     pub fn new() -> ActionIndex {
-        ActionIndex::default()
+        ActionIndex::with_lexicon(Arc::new(Lexicon::builtin().clone()))
+    }
+
+    /// An empty index read with `lexicon`.
+    pub fn with_lexicon(lexicon: Arc<Lexicon>) -> ActionIndex {
+        ActionIndex {
+            reader: Reader::new(lexicon),
+            actions: Vec::new(),
+            head_share: BTreeMap::new(),
+            embedded: None,
+        }
     }
 
     /// The action set's own text: id, verb ("walks forward"), synonyms,
@@ -440,8 +379,9 @@ impl ActionIndex {
         frames: usize,
         sided: bool,
     ) {
-        let verb_words = stems(verb);
-        let head = verb_words.first().filter(|w| can_head(w)).cloned();
+        let r = &self.reader;
+        let verb_words = r.stems(verb, false);
+        let head = verb_words.first().filter(|w| r.can_head(w)).cloned();
         let modifiers: BTreeSet<String> = verb_words
             .iter()
             .filter(|w| Some(*w) != head.as_ref())
@@ -449,9 +389,9 @@ impl ActionIndex {
             .collect();
         let secondary: BTreeSet<String> = synonyms
             .iter()
-            .filter_map(|s| stems(s).into_iter().next())
+            .filter_map(|s| r.stems(s, false).into_iter().next())
             .filter(|w| {
-                Some(w) != head.as_ref() && can_head(w) && !LIGHT_VERBS.contains(&w.as_str())
+                Some(w) != head.as_ref() && r.can_head(w) && !r.lexicon.light_verbs.contains(w)
             })
             .collect();
         for word in secondary.iter().chain(&head) {
@@ -460,11 +400,11 @@ impl ActionIndex {
         let bag = phrasings
             .iter()
             .chain(synonyms)
-            .flat_map(|p| stems(p))
+            .flat_map(|p| r.stems(p, false))
             .filter(|w| {
                 Some(w) != head.as_ref()
                     && !modifiers.contains(w)
-                    && !DIRECTIONS.contains(&w.as_str())
+                    && !r.lexicon.directions.contains(w)
             })
             .collect();
         let text = std::iter::once(format!("he {verb}"))
@@ -472,8 +412,10 @@ impl ActionIndex {
             .chain(phrasings.iter().cloned())
             .collect::<Vec<_>>()
             .join(". ");
+        self.reader.learn(&text);
         self.embedded = None;
         self.actions.push(IndexedAction {
+            postures: Postures::default(),
             text,
             name: name.to_string(),
             verb: verb.to_string(),
@@ -486,9 +428,43 @@ impl ActionIndex {
         });
     }
 
-    /// The index of an action set (the built-in one, or a person's own).
+    /// The postures an action starts from and ends in (standing unless set).
+    pub fn set_postures(&mut self, name: &str, postures: Postures) {
+        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+            a.postures = postures;
+        }
+    }
+
+    /// The index of an action set (the built-in one, or a person's own)
+    /// under the built-in lexicon; an entry of its `lacking` table that names
+    /// an action this set does not have is left out.
     pub fn from_action_set(set: &ActionSet) -> ActionIndex {
-        let mut index = ActionIndex::new();
+        let mut lexicon = Lexicon::builtin().clone();
+        lexicon.lacking.retain(|_, l| set.get(&l.action).is_some());
+        ActionIndex::read_with(set, Arc::new(lexicon))
+    }
+
+    /// The index of an action set read with `lexicon`, whose `lacking`
+    /// entries must name actions of the set.
+    pub fn from_action_set_with(
+        set: &ActionSet,
+        lexicon: Lexicon,
+    ) -> Result<ActionIndex, LexiconError> {
+        if let Some((stem, l)) = lexicon
+            .lacking
+            .iter()
+            .find(|(_, l)| set.get(&l.action).is_none())
+        {
+            return Err(lexicon.lacking_error(
+                stem,
+                format!("`{}` is not an action of the action set", l.action),
+            ));
+        }
+        Ok(ActionIndex::read_with(set, Arc::new(lexicon)))
+    }
+
+    fn read_with(set: &ActionSet, lexicon: Arc<Lexicon>) -> ActionIndex {
+        let mut index = ActionIndex::with_lexicon(lexicon);
         for a in set.iter() {
             index.add_action(
                 &a.name,
@@ -498,8 +474,50 @@ impl ActionIndex {
                 a.frames,
                 a.sided,
             );
+            index.set_postures(&a.name, a.postures());
         }
         index
+    }
+
+    /// An action of the set by its id, as a match of no particular score.
+    pub fn get(&self, name: &str) -> Option<ActionMatch> {
+        self.actions
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.matched(0.0, false))
+    }
+
+    /// The postures an action starts from and ends in, `None` for an id
+    /// not in the set.
+    pub fn postures(&self, name: &str) -> Option<Postures> {
+        self.actions
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.postures)
+    }
+
+    /// The actions with their postures, in the set's order.
+    pub fn all_postures(&self) -> impl Iterator<Item = (&str, &str, Postures)> {
+        self.actions
+            .iter()
+            .map(|a| (a.name.as_str(), a.verb.as_str(), a.postures))
+    }
+
+    /// The motion the action set lacks that a clause names, with the action
+    /// the lexicon plans instead: (the clause's word, the action).
+    pub fn lacking(&self, clause: &str) -> Option<(String, ActionMatch)> {
+        let lower = clause.to_lowercase().replace('-', "");
+        split_words(&lower).into_iter().find_map(|word| {
+            let key = self.reader.stem(word);
+            let lacking = self.reader.lexicon.lacking.get(&key)?;
+            let action = self.actions.iter().find(|a| a.name == lacking.action)?;
+            Some((word.to_string(), action.matched(0.0, false)))
+        })
+    }
+
+    /// The misspelt words of a clause with the known words they are read as.
+    pub fn respellings(&self, clause: &str) -> Vec<(String, String)> {
+        self.reader.respellings(clause)
     }
 
     /// Matches by meaning through `encoder` where a clause's words name no
@@ -529,7 +547,7 @@ impl ActionIndex {
     /// Does the clause name the head of any action? (Decides whether an
     /// "and" joins two actions or two words of one.)
     pub fn names_an_action(&self, clause: &str) -> bool {
-        let words = ClauseWords::new(clause);
+        let words = self.reader.clause(clause);
         self.actions
             .iter()
             .any(|a| self.head_score(a, &words) > 0.0)
@@ -569,23 +587,13 @@ impl ActionIndex {
             .enumerate()
             .max_by(|x, y| x.1.total_cmp(&y.1))?;
         let action = self.actions.get(i)?;
-        Some((
-            ActionMatch {
-                name: action.name.clone(),
-                verb: action.verb.clone(),
-                frames: action.frames,
-                sided: action.sided,
-                score: similarity,
-                by_head: false,
-            },
-            similarity,
-        ))
+        Some((action.matched(similarity, false), similarity))
     }
 
     /// Every action scored against a clause, best first. Ties go to the action
     /// with fewer modifiers (the plain form), then to the set's order.
     pub fn ranked(&self, clause: &str) -> Vec<ActionMatch> {
-        let words = ClauseWords::new(clause);
+        let words = self.reader.clause(clause);
         let mut scored: Vec<(f32, f32, &IndexedAction)> = self
             .actions
             .iter()
@@ -604,14 +612,7 @@ impl ActionIndex {
         });
         scored
             .into_iter()
-            .map(|(score, head, action)| ActionMatch {
-                name: action.name.clone(),
-                verb: action.verb.clone(),
-                frames: action.frames,
-                sided: action.sided,
-                score,
-                by_head: head > 0.0,
-            })
+            .map(|(score, head, action)| action.matched(score, head > 0.0))
             .collect()
     }
 
@@ -800,11 +801,14 @@ pub(crate) mod tests {
 
     #[test]
     fn stems_meet_across_inflections() {
+        let same = &Lexicon::builtin().same;
+        let stem = |w: &str| super::stem(w, same);
         assert_eq!(stem("waving"), stem("wave"));
         assert_eq!(stem("waves"), stem("wave"));
         assert_eq!(stem("running"), stem("run"));
         assert_eq!(stem("walked"), stem("walks"));
         assert_eq!(stem("backwards"), stem("backward"));
+        assert_eq!(stem("lying"), stem("lies"));
         assert_eq!(stem("cross"), "cross");
     }
 

@@ -1,7 +1,7 @@
 //! The offline generator: candidates sampled from the demonstrations' token
 //! statistics, a bigram model over A_dem and S_dem conditioned on the
 //! segment's action, with the same temperature and top-p knobs as a model.
-use crate::llm::{GenerateRequest, Generator, LlmError, Proposals};
+use crate::llm::{Demonstration, GenerateRequest, Generator, LlmError, Proposals, Segment};
 use crate::rng::Rng;
 use crate::tokens::Token;
 use async_trait::async_trait;
@@ -29,7 +29,12 @@ struct NGram {
 }
 
 impl NGram {
-    fn from_request(req: &GenerateRequest, action: &str) -> NGram {
+    /// A one-sided segment draws on its action's demonstrations of the side
+    /// asked only: the other side's are left out, and so is the action's
+    /// A_dem (of no known side) when S_dem holds the side asked.
+    fn from_request(req: &GenerateRequest, segment: &Segment) -> NGram {
+        let action = segment.action.as_str();
+        let side = segment.detail.side;
         let mut model = NGram::default();
         let own = |a: Option<&str>| {
             if a == Some(action) {
@@ -38,10 +43,23 @@ impl NGram {
                 OTHER_WEIGHT
             }
         };
+        let other_side = |demo: &Demonstration| {
+            demo.action.as_deref() == Some(action)
+                && side.is_some()
+                && demo.side.is_some_and(|s| Some(s) != side)
+        };
+        let side_shown = side.is_some()
+            && req
+                .s_dem
+                .iter()
+                .any(|d| d.action.as_deref() == Some(action) && d.side == side);
         for (name, tokens) in &req.a_dem {
+            if side_shown && name == action {
+                continue;
+            }
             model.add(tokens, own(Some(name)), req.vocabulary);
         }
-        for demo in &req.s_dem {
+        for demo in req.s_dem.iter().filter(|d| !other_side(d)) {
             model.add(&demo.tokens, own(demo.action.as_deref()), req.vocabulary);
         }
         model
@@ -142,7 +160,7 @@ impl OfflineGenerator {
             index: req.segment,
             len: req.plan.segments.len(),
         })?;
-        let model = NGram::from_request(req, &segment.action);
+        let model = NGram::from_request(req, segment);
         if model.unigram.is_empty() {
             return Err(LlmError::Reply {
                 reason: format!(
@@ -207,7 +225,7 @@ impl Generator for OfflineGenerator {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::llm::{Demonstration, Plan, Segment};
+    use crate::llm::{Plan, Side};
 
     pub(crate) fn request() -> GenerateRequest {
         let segment = |action: &str| Segment::new(format!("he {action}s"), action, 64);
@@ -226,6 +244,7 @@ pub(crate) mod tests {
             s_dem: vec![Demonstration {
                 text: "he jumps high".to_string(),
                 action: Some("jump".to_string()),
+                side: None,
                 tokens: vec![10, 11, 14, 13, 999],
             }],
             vocabulary: 64,
@@ -275,6 +294,36 @@ pub(crate) mod tests {
             })
             .unwrap();
         assert_eq!(greedy.candidates, vec![vec![10, 11, 12, 13]]);
+    }
+
+    #[test]
+    fn a_one_sided_segment_draws_only_on_its_side() {
+        let mut req = request();
+        let demo = |side, tokens: Vec<Token>| Demonstration {
+            text: "he jumps on one leg".to_string(),
+            action: Some("jump".to_string()),
+            side: Some(side),
+            tokens,
+        };
+        req.s_dem = vec![
+            demo(Side::Left, vec![20, 21, 22, 23]),
+            demo(Side::Right, vec![30, 31, 32, 33]),
+        ];
+        for (side, own, other) in [(Side::Left, 20..24, 30..34), (Side::Right, 30..34, 20..24)] {
+            req.plan.segments[1].detail.side = Some(side);
+            let out = OfflineGenerator.propose_now(&req).unwrap();
+            let tokens: Vec<Token> = out.candidates.into_iter().flatten().collect();
+            assert!(
+                tokens.iter().all(|t| !other.contains(t)),
+                "{side:?}: {tokens:?}"
+            );
+            assert!(
+                tokens.iter().any(|t| own.contains(t)),
+                "{side:?}: {tokens:?}"
+            );
+            // The action's A_dem, of no known side, gives way to S_dem's side.
+            assert!(tokens.iter().all(|t| !(10..14).contains(t)), "{tokens:?}");
+        }
     }
 
     #[test]

@@ -2,8 +2,12 @@
 //! the action set, and an n-gram token sampler over the demonstrations.
 pub mod actions;
 pub mod generator;
+pub mod lexicon;
 pub mod planner;
+pub mod repair;
 
 pub use actions::{ActionIndex, ActionMatch};
 pub use generator::OfflineGenerator;
+pub use lexicon::{Lexicon, LexiconError};
 pub use planner::OfflinePlanner;
+pub use repair::repair;

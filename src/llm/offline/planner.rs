@@ -1,7 +1,10 @@
 //! The offline planner: split the text into clauses in time order, match each
-//! onto the action set, and size each segment from counts, steps, durations.
-use super::actions::ActionIndex;
-use crate::llm::{LlmError, Plan, Planner, Segment};
+//! onto the action set (or, for a motion the set lacks, onto the nearest
+//! action, said in a warning), size each segment from counts, steps and
+//! durations, and keep the body's posture through the plan.
+use super::actions::{ActionIndex, ActionMatch};
+use super::repair::{repair, seat};
+use crate::llm::{LlmError, Plan, Planner, Posture, Prop, PropKind, Segment, Side};
 use crate::motion::TOOL_FPS;
 use crate::tokens::FRAMES_PER_TOKEN;
 use async_trait::async_trait;
@@ -51,7 +54,36 @@ pub struct Extent {
     pub count: Option<usize>,
     pub steps: Option<usize>,
     pub seconds: Option<f32>,
-    pub side: Option<&'static str>,
+    pub side: Option<Side>,
+}
+
+/// Words the planner itself reads (sequencers, numbers, units, sides), so
+/// that a misspelling is not read as one of them.
+pub fn planner_words() -> String {
+    let sequencers = SEQUENCERS.iter().flat_map(|s| s.iter().copied());
+    let numbers = NUMBERS.iter().map(|(w, _)| *w);
+    let units = [
+        "after",
+        "times",
+        "steps",
+        "seconds",
+        "minutes",
+        "left",
+        "right",
+        "thrice",
+        "repeatedly",
+        "floor",
+        "ground",
+        "chair",
+        "bench",
+        "seat",
+        "box",
+    ];
+    sequencers
+        .chain(numbers)
+        .chain(units)
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// One clause of the text, lowercased, with whether it happened before the
@@ -141,19 +173,40 @@ impl OfflinePlanner {
     /// The segment a clause asks for, `None` when it names no action.
     pub fn segment_for(&self, clause: &str) -> Option<Segment> {
         let found = self.actions.best(clause)?;
-        let extent = extent(clause);
-        let mut text = format!("he {}", found.verb);
-        if let (true, Some(side)) = (found.sided, extent.side) {
-            text.push_str(&format!(" ({side})"));
-        }
-        Some(Segment::new(
-            text,
-            found.name,
-            segment_frames(found.frames, &extent),
-        ))
+        Some(self.segment_from(&found, format!("he {}", found.verb), clause))
     }
 
-    /// The plan for a text, without any model.
+    /// The segment of `found`, worded `text`, with the side, count,
+    /// duration and prop the clause asks for.
+    pub fn segment_from(&self, found: &ActionMatch, text: String, clause: &str) -> Segment {
+        let extent = extent(clause);
+        let mut segment = Segment::new(text, &found.name, segment_frames(found.frames, &extent));
+        let d = &mut segment.detail;
+        d.side = extent.side.filter(|_| found.sided);
+        d.count = extent.count.map(|c| c as u32);
+        d.seconds = extent.seconds;
+        let sits = self
+            .actions
+            .postures(&found.name)
+            .is_some_and(|p| p.end == Posture::Sitting && p.start != Posture::Sitting);
+        d.prop = prop_named(clause, sits);
+        segment
+    }
+
+    /// The segment for a clause that names a motion the action set lacks:
+    /// the nearest action the lexicon gives, with a warning naming both.
+    fn approximated(&self, clause: &str) -> Option<Segment> {
+        let (word, found) = self.actions.lacking(clause)?;
+        let mut segment = self.segment_from(&found, format!("he {}", found.verb), clause);
+        segment.detail.warnings.push(format!(
+            "{word} is not in the action set; planned as {}",
+            found.name
+        ));
+        Some(segment)
+    }
+
+    /// The plan for a text, without any model: every clause that names a
+    /// motion or a wait becomes a segment.
     pub fn plan_text(&self, text: &str) -> Result<Plan, LlmError> {
         if text.trim().is_empty() {
             return Err(LlmError::EmptyPrompt);
@@ -161,8 +214,17 @@ impl OfflinePlanner {
         let mut segments = Vec::new();
         let mut notes = Vec::new();
         for clause in self.clauses(text) {
-            match self.segment_for(&clause) {
-                Some(segment) => {
+            match self
+                .segment_for(&clause)
+                .or_else(|| self.approximated(&clause))
+            {
+                Some(mut segment) => {
+                    for (typed, read) in self.actions.respellings(&clause) {
+                        segment
+                            .detail
+                            .warnings
+                            .push(format!("read \"{typed}\" as \"{read}\""));
+                    }
                     notes.push(format!("\"{clause}\" -> {}", segment.action));
                     segments.push(segment);
                 }
@@ -172,10 +234,12 @@ impl OfflinePlanner {
         if segments.is_empty() {
             return Err(LlmError::NoAction(text.trim().to_string()));
         }
-        Ok(Plan {
+        let mut plan = Plan {
             segments,
             cot: notes.join("; "),
-        })
+        };
+        repair(&mut plan, &self.actions);
+        Ok(plan)
     }
 }
 
@@ -259,8 +323,8 @@ pub fn extent(clause: &str) -> Extent {
             "twice" => out.count = Some(2),
             "thrice" => out.count = Some(3),
             "repeatedly" => out.count = out.count.or(Some(3)),
-            "left" => out.side = Some("left"),
-            "right" => out.side = Some("right"),
+            "left" => out.side = Some(Side::Left),
+            "right" => out.side = Some(Side::Right),
             _ => {}
         }
         let Some(n) = number(word) else { continue };
@@ -278,6 +342,22 @@ pub fn extent(clause: &str) -> Extent {
         }
     }
     out
+}
+
+/// The prop a clause names: a box to step onto, or the seat a sitting
+/// clause sits on (a chair, a bench, or nothing named; not the floor).
+fn prop_named(clause: &str, sits: bool) -> Option<Prop> {
+    let lower = clause.to_lowercase();
+    let words = tokenize(&lower);
+    let has = |w: &str| words.iter().any(|x| x == w || x == &format!("{w}s"));
+    if has("box") && !sits {
+        return Some(Prop {
+            kind: PropKind::Box,
+            ..seat()
+        });
+    }
+    let on_floor = has("floor") || has("ground");
+    (sits && !on_floor).then(seat)
 }
 
 /// A segment's length: a duration wins, then steps, then a count of the
@@ -326,7 +406,10 @@ mod tests {
     fn counts_steps_durations_and_sides_size_the_segment() {
         assert_eq!(extent("jump three times").count, Some(3));
         assert_eq!(extent("wave twice with the left hand").count, Some(2));
-        assert_eq!(extent("wave twice with the left hand").side, Some("left"));
+        assert_eq!(
+            extent("wave twice with the left hand").side,
+            Some(Side::Left)
+        );
         assert_eq!(extent("walk for 3 seconds").seconds, Some(3.0));
         assert_eq!(extent("walks 4 steps forward").steps, Some(4));
         assert_eq!(extent("a couple of steps back").steps, Some(2));
@@ -355,9 +438,11 @@ mod tests {
             .unwrap();
         let actions: Vec<&str> = plan.segments.iter().map(|s| s.action.as_str()).collect();
         assert_eq!(actions, ["walk_forward", "wave"]);
-        assert_eq!(plan.segments[1].text, "he waves (right)");
+        assert_eq!(plan.segments[1].text, "he waves");
+        assert_eq!(plan.segments[1].detail.side, Some(Side::Right));
+        assert_eq!(plan.segments[1].detail.count, Some(2));
         assert_eq!(plan.segments[1].frames, 96);
-        assert_eq!(plan.motions(), "he walks forward, he waves (right)");
+        assert_eq!(plan.motions(), "he walks forward, he waves");
         assert!(matches!(p.plan_text("   "), Err(LlmError::EmptyPrompt)));
         assert!(matches!(
             p.plan_text("the sky is blue"),
