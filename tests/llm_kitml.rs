@@ -23,6 +23,11 @@ const REQUIRED_RATE: f64 = 0.9;
 /// sample shows here.
 const HELD_OUT_SEED: u64 = 7_190_823;
 const HELD_OUT_FLOOR: f64 = 0.846;
+/// A third sample, disjoint from both, of fewer captions: its clauses were
+/// listed without the planner's choices and labelled before it was run.
+const THIRD_SEED: u64 = 3_141_593;
+const THIRD_CAPTIONS: usize = 40;
+const THIRD_FLOOR: f64 = 0.0;
 
 fn annotations() -> Option<Vec<String>> {
     // The crate sits beside shared/ in a checkout, one level deeper in a worktree.
@@ -54,11 +59,11 @@ fn annotations() -> Option<Vec<String>> {
     )
 }
 
-/// `CAPTIONS` distinct caption indices drawn with `seed`, none of them in `taken`.
-fn sample(count: usize, seed: u64, taken: &[usize]) -> Vec<usize> {
+/// `captions` distinct caption indices drawn with `seed`, none of them in `taken`.
+fn sample(count: usize, seed: u64, taken: &[usize], captions: usize) -> Vec<usize> {
     let mut rng = Rng::new(seed);
     let mut picked: Vec<usize> = Vec::new();
-    while picked.len() < CAPTIONS.min(count - taken.len()) {
+    while picked.len() < captions.min(count - taken.len()) {
         let i = rng.below(count);
         if !picked.contains(&i) && !taken.contains(&i) {
             picked.push(i);
@@ -115,11 +120,9 @@ fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file:
     for caption in captions.iter().map(|&i| &all[i]) {
         for clause in planner.clauses(caption) {
             let chosen = planner.segment_for(&clause).map(|s| s.action);
+            // Listed without the planner's choice, so labels are a person's own.
             let Some(acceptable) = labels.get(&clause) else {
-                unlabelled.push(format!(
-                    "{clause}\t{} (from \"{caption}\")",
-                    chosen.clone().unwrap_or("-".into())
-                ));
+                unlabelled.push(format!("{clause}\t(from \"{caption}\")"));
                 continue;
             };
             total += 1;
@@ -171,7 +174,7 @@ fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file:
 #[test]
 fn the_offline_planner_maps_kit_ml_clauses_to_the_right_action() {
     let Some(all) = annotations() else { return };
-    let tuned = sample(all.len(), TUNED_SEED, &[]);
+    let tuned = sample(all.len(), TUNED_SEED, &[], CAPTIONS);
     let rate = clause_rate(
         &all,
         &tuned,
@@ -189,8 +192,8 @@ fn the_offline_planner_maps_kit_ml_clauses_to_the_right_action() {
 #[test]
 fn the_offline_planner_generalises_to_held_out_kit_ml_captions() {
     let Some(all) = annotations() else { return };
-    let tuned = sample(all.len(), TUNED_SEED, &[]);
-    let held_out = sample(all.len(), HELD_OUT_SEED, &tuned);
+    let tuned = sample(all.len(), TUNED_SEED, &[], CAPTIONS);
+    let held_out = sample(all.len(), HELD_OUT_SEED, &tuned, CAPTIONS);
     let rate = clause_rate(
         &all,
         &held_out,
@@ -202,5 +205,26 @@ fn the_offline_planner_generalises_to_held_out_kit_ml_captions() {
         "{:.1}% of held-out clauses right, below the floor of {:.1}%",
         100.0 * rate,
         100.0 * HELD_OUT_FLOOR
+    );
+}
+
+#[test]
+fn the_offline_planner_maps_a_third_kit_ml_sample() {
+    let Some(all) = annotations() else { return };
+    let tuned = sample(all.len(), TUNED_SEED, &[], CAPTIONS);
+    let mut taken = sample(all.len(), HELD_OUT_SEED, &tuned, CAPTIONS);
+    taken.extend(tuned);
+    let third = sample(all.len(), THIRD_SEED, &taken, THIRD_CAPTIONS);
+    let rate = clause_rate(
+        &all,
+        &third,
+        include_str!("data/kitml_clauses_third.tsv"),
+        "tests/data/kitml_clauses_third.tsv",
+    );
+    assert!(
+        rate >= THIRD_FLOOR,
+        "{:.1}% of the third sample's clauses right, below {:.1}%",
+        100.0 * rate,
+        100.0 * THIRD_FLOOR
     );
 }

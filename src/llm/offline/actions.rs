@@ -44,8 +44,8 @@ pub fn stem(word: &str, same: &BTreeMap<String, String>) -> String {
 /// read as it, by the word's length: short words are too easily another word.
 fn spelling_tolerance(len: usize) -> usize {
     match len {
-        0..=3 => 0,
-        4..=6 => 1,
+        0..=4 => 0,
+        5..=7 => 1,
         _ => 2,
     }
 }
