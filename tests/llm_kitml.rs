@@ -27,7 +27,8 @@ const HELD_OUT_FLOOR: f64 = 0.846;
 /// listed without the planner's choices and labelled before it was run.
 const THIRD_SEED: u64 = 3_141_593;
 const THIRD_CAPTIONS: usize = 40;
-const THIRD_FLOOR: f64 = 0.0;
+/// Its first measure (39 of 49, 79.6%) less 2.5 points.
+const THIRD_FLOOR: f64 = 0.771;
 
 fn annotations() -> Option<Vec<String>> {
     // The crate sits beside shared/ in a checkout, one level deeper in a worktree.

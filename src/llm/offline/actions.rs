@@ -118,7 +118,8 @@ impl Reader {
             }
             match best {
                 Some((b, _)) if d > b => {}
-                Some((b, _)) if d == b => tied = true,
+                // Two inflections of one word ("jump", "jumps") are no tie.
+                Some((b, k)) if d == b => tied |= self.stem(k) != self.stem(known),
                 _ => {
                     best = Some((d, known));
                     tied = false;
