@@ -53,8 +53,8 @@ fn hold(action: &str, spec: &Spec) -> Option<Motion> {
         let t = i as f32 / TOOL_FPS;
         let breath = (TAU * t * pace / 4.0).sin();
         let mut held = pose;
-        held[joint::SPINE3] = held[joint::SPINE3] * Quat::from_rotation_x(-0.02 * a * breath);
-        held[joint::NECK] = held[joint::NECK] * Quat::from_rotation_x(0.01 * a * breath);
+        held[joint::SPINE3] *= Quat::from_rotation_x(-0.02 * a * breath);
+        held[joint::NECK] *= Quat::from_rotation_x(0.01 * a * breath);
         motion.root.push(root);
         motion.rotations.push(held);
     }

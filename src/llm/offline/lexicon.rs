@@ -224,7 +224,9 @@ impl Lexicon {
             };
         }
         // Longer runs first, so "get back up" wins over a shorter run inside it.
-        lexicon.phrases.sort_by(|a, b| b.0.len().cmp(&a.0.len()));
+        lexicon
+            .phrases
+            .sort_by_key(|p| std::cmp::Reverse(p.0.len()));
         Ok(lexicon)
     }
 
