@@ -1,0 +1,75 @@
+//! What `icmpg generate --json` shows of a plan, and the config dir's own
+//! lexicon, run as the binary with a private ICMPG_HOME.
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn icmpg(home: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_icmpg"))
+        .args(args)
+        .env("ICMPG_HOME", home)
+        .env_remove("ICMPG_CONFIG")
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn the_report_shows_inserted_transitions_sides_and_warnings() {
+    let home = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plan-cli-home");
+    std::fs::create_dir_all(&home).unwrap();
+    let prompt = "sit down, then do a cartwheel, then wave with the left hand";
+    let out = icmpg(&home, &["generate", prompt, "--json", "--seed", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    let segments = report["segments"].as_array().unwrap();
+    let actions: Vec<&str> = segments
+        .iter()
+        .map(|s| s["action"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        actions,
+        ["sit_down", "stand_up", "spin", "wave"],
+        "{report}"
+    );
+    assert_eq!(segments[1]["inserted"], true);
+    assert_eq!(segments[1]["start_posture"], "sitting");
+    assert_eq!(segments[0]["prop"]["kind"], "seat");
+    assert_eq!(segments[3]["side"], "left");
+    let spin = "cartwheel is not in the action set; planned as spin";
+    assert_eq!(segments[2]["warnings"][0], spin);
+    let warnings: Vec<&str> = report["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(
+        warnings.contains(&format!("segment 3: {spin}").as_str()),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn a_lexicon_in_the_config_dir_is_read_and_its_errors_name_key_and_line() {
+    let home = tempfile::tempdir().unwrap();
+    let config = home.path().join("config");
+    std::fs::create_dir_all(&config).unwrap();
+    let builtin = include_str!("../assets/lexicon.toml");
+    let broken = builtin.replacen("cartwheel = \"spin\"", "cartwheel = \"fly\"", 1);
+    std::fs::write(config.join("lexicon.toml"), &broken).unwrap();
+    let out = icmpg(home.path(), &["generate", "do a cartwheel", "--json"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = 1 + broken[..broken.find("cartwheel =").unwrap()]
+        .matches('\n')
+        .count();
+    assert!(
+        err.contains(&format!("lexicon.toml:{line}: key `lacking.cartwheel`"))
+            && err.contains("fly"),
+        "{err}"
+    );
+}
