@@ -31,6 +31,8 @@ pub enum PartsError {
     Scorer(#[from] crate::semantic::SemanticError),
     #[error(transparent)]
     Backend(#[from] LlmError),
+    #[error(transparent)]
+    Lexicon(#[from] crate::llm::offline::LexiconError),
 }
 
 /// How the parts came to be: trained now, or the codebook read from the cache.
@@ -128,10 +130,12 @@ impl Parts {
             &active.library,
             cache_dir,
         )?;
-        let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
+        let config_dir = crate::io::paths::config_dir();
+        let prompt_dir = config_dir.as_ref().map(|d| d.join("prompts"));
+        let lexicon = crate::llm::offline::Lexicon::load(config_dir.as_deref())?;
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            ActionIndex::from_action_set(actions),
+            ActionIndex::from_action_set_with(actions, lexicon)?,
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
         let hash = active.library.content_hash();
@@ -199,11 +203,7 @@ impl Parts {
         self.aligner
             .retrieve(text, k)
             .into_iter()
-            .map(|d| Demonstration {
-                text: d.text.clone(),
-                action: d.action.clone(),
-                tokens: d.tokens.clone(),
-            })
+            .cloned()
             .collect()
     }
 
