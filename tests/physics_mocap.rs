@@ -7,33 +7,29 @@ use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::library::Library;
 use icmpg::motion::{FOOT_JOINTS, Motion, Skeleton, TOOL_FPS};
 use icmpg::physics::{PhysicsSettings, Simulator};
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 /// A foot joint this close to its resting height counts as on the ground here:
 /// looser than the metrics' contact so shuffling and toe rolls count.
 const GROUNDED_M: f32 = 0.08;
 
-fn mocap_bvh_dir() -> Option<PathBuf> {
-    // The crate's checkout sits beside `shared/`; a worktree sits one level deeper.
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/mocap/bvh"));
-    let deeper = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/mocap/bvh"
-    ));
-    for candidate in [&dir, &deeper] {
+/// `../shared/mocap/<sub>` beside the checkout (a worktree sits one level
+/// deeper); `None` with a note when absent, a failure under CI.
+fn mocap_dir(sub: &str) -> Option<PathBuf> {
+    let base = env!("CARGO_MANIFEST_DIR");
+    for up in ["/..", "/../.."] {
+        let candidate = PathBuf::from(format!("{base}{up}/shared/mocap/{sub}"));
         if candidate.is_dir() {
-            return Some(candidate.clone());
+            return Some(candidate);
         }
     }
+    let dir = format!("{base}/../shared/mocap/{sub}");
     assert!(
         std::env::var("CI").as_deref() != Ok("true"),
-        "{} must exist under CI",
-        dir.display()
+        "{dir} must exist under CI"
     );
-    eprintln!(
-        "note: {} is absent; skipping the real-mocap physics test",
-        dir.display()
-    );
+    eprintln!("note: {dir} is absent; skipping the real-mocap physics test");
     None
 }
 
@@ -64,29 +60,43 @@ fn pelvis_drop_g(m: &Motion) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Tracks `motion` from rest in its first pose; prints its mean R and
-/// returns whether the body fell.
-fn tracks(sim: &Simulator, name: &str, motion: &Motion) -> bool {
+/// What tracking one clip did: mean R, the assist's share of the work (its
+/// impulse over the clip as a fraction of body weight times duration) and
+/// whether the body fell.
+struct Tracked {
+    mean_r: f32,
+    assist_share: f32,
+    fell: bool,
+}
+
+/// Tracks `motion` from rest in its first pose and prints the figures.
+fn tracks(sim: &Simulator, name: &str, motion: &Motion) -> Tracked {
     let start = sim.initial_state(motion.root[0], &motion.rotations[0]);
     let run = match sim.rollout(&start, motion) {
         Ok(r) => r,
         Err(e) => panic!("{name}: rejected: {e}"),
     };
-    let n = run.rewards.len().max(1) as f32;
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
+    let t = Tracked {
+        mean_r: mean(&run.rewards),
+        assist_share: mean(&run.assist),
+        fell: run.fell,
+    };
     eprintln!(
-        "{name}: {} frames, mean R {:.3}, mean assist {:.3}{}",
+        "{name}: {} frames, mean R {:.3}, assist share {:.3}{}",
         motion.len(),
-        run.rewards.iter().sum::<f32>() / n,
-        run.assist.iter().sum::<f32>() / run.assist.len().max(1) as f32,
-        if run.fell { ", FELL" } else { "" }
+        t.mean_r,
+        t.assist_share,
+        if t.fell { ", FELL" } else { "" }
     );
-    run.fell
+    t
 }
 
-#[test]
-fn every_grounded_real_clip_tracks_without_falling() {
-    let Some(dir) = mocap_bvh_dir() else { return };
-    let mut files: Vec<PathBuf> = match std::fs::read_dir(&dir) {
+/// Tracks every BVH clip of `dir` and prints mean R and assist share per
+/// family (the file name up to its style and take, e.g. `walk-back`); returns
+/// the grounded clips tracked and the names of those that fell.
+fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>) {
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
@@ -95,6 +105,7 @@ fn every_grounded_real_clip_tracks_without_falling() {
     };
     files.sort();
     let sim = Simulator::new(&PhysicsSettings::default());
+    let mut families: BTreeMap<String, (usize, f32, f32, usize)> = BTreeMap::new();
     let mut grounded = 0;
     let mut falls = Vec::new();
     for path in &files {
@@ -110,11 +121,52 @@ fn every_grounded_real_clip_tracks_without_falling() {
             continue;
         }
         grounded += 1;
-        if tracks(&sim, &name, &motion) {
+        let t = tracks(&sim, &name, &motion);
+        let f = families.entry(family(&name)).or_default();
+        f.0 += 1;
+        f.1 += t.mean_r;
+        f.2 += t.assist_share;
+        if t.fell {
+            f.3 += 1;
             falls.push(name);
         }
     }
+    for (family, (n, r, assist, fell)) in &families {
+        let n_f = *n as f32;
+        eprintln!(
+            "family {family:24} clips {n:3}  mean R {:.3}  assist share {:.3}  falls {fell}",
+            r / n_f,
+            assist / n_f
+        );
+    }
+    (grounded, falls)
+}
+
+#[test]
+fn every_grounded_real_clip_tracks_without_falling() {
+    let Some(dir) = mocap_dir("bvh") else { return };
+    let (grounded, falls) = track_dir(&dir, |name| {
+        // bandai1_walk-back_normal_001.bvh -> walk-back; cmu_131_03_start_hop_stop -> cmu
+        let mut parts = name.split('_');
+        match (parts.next(), parts.next()) {
+            (Some("cmu"), _) => "cmu".to_string(),
+            (_, Some(action)) => action.to_string(),
+            _ => name.to_string(),
+        }
+    });
     assert!(grounded >= 5, "only {grounded} grounded clips found");
+    assert!(falls.is_empty(), "fell while tracking: {falls:?}");
+}
+
+#[test]
+fn every_grounded_bandai_clip_tracks_without_falling() {
+    let Some(dir) = mocap_dir("bandai1") else {
+        return;
+    };
+    let (grounded, falls) = track_dir(&dir, |name| {
+        name.split('_').next().unwrap_or(name).to_string()
+    });
+    assert!(grounded >= 100, "only {grounded} grounded clips found");
     assert!(falls.is_empty(), "fell while tracking: {falls:?}");
 }
 
@@ -138,7 +190,7 @@ fn every_grounded_builtin_clip_tracks_without_falling() {
             continue;
         }
         grounded += 1;
-        if tracks(&sim, &clip.name, &clip.motion) {
+        if tracks(&sim, &clip.name, &clip.motion).fell {
             falls.push(clip.name.clone());
         }
     }

@@ -8,6 +8,7 @@
 //! roll in parallel from the state the accepted prefix really reached.
 use serde::{Deserialize, Serialize};
 
+mod balance;
 mod body;
 pub mod gait;
 pub mod metrics;
@@ -42,6 +43,9 @@ pub struct PhysicsSettings {
     pub assist_max_torque: f32,
     /// Natural frequency of the assist's pull toward the reference root, Hz.
     pub assist_frequency: f32,
+    /// Gain of the balance feedback on the leg joint targets (hip and ankle
+    /// strategies; 0 turns it off and leaves balance to the assist).
+    pub balance: f32,
     /// k in the reward's assist penalty exp(-k * assist / (m g)).
     pub assist_penalty: f32,
     /// The body has fallen when its joints are on average this far from the
@@ -60,6 +64,7 @@ impl Default for PhysicsSettings {
             assist_max_force: 0.5,
             assist_max_torque: 0.5,
             assist_frequency: 1.0,
+            balance: 1.0,
             assist_penalty: 1.0,
             fall_distance: 0.5,
         }

@@ -2,6 +2,7 @@
 //! helped by a bounded, measured assist on its unactuated pelvis.
 
 use super::PhysicsSettings;
+use super::balance;
 use super::body::{self, ANGULAR, Assist, BODY_MASS, Handles, LINEAR, rotation_vector};
 use super::reward::{TrackingError, frame_reward};
 use crate::motion::{JOINTS, Motion, Pose, Skeleton, global_transforms, joint};
@@ -92,15 +93,7 @@ impl SimState {
     /// The body's pose: pelvis position and local joint rotations.
     pub fn pose(&self) -> (Vec3, Pose) {
         let (pos, rot) = self.world_transforms();
-        let mut local = [Quat::IDENTITY; JOINTS];
-        let skel = Skeleton::smpl22();
-        for j in 0..JOINTS {
-            local[j] = match skel.parent(j) {
-                Some(p) => (rot[p].inverse() * rot[j]).normalize(),
-                None => rot[j],
-            };
-        }
-        (pos[joint::PELVIS], local)
+        (pos[joint::PELVIS], local_rotations(&rot))
     }
 
     fn body(&self, j: usize) -> &RigidBody {
@@ -117,6 +110,15 @@ impl SimState {
         }
         (pos, rot)
     }
+}
+
+/// Local joint rotations from world ones.
+fn local_rotations(rot: &[Quat; JOINTS]) -> Pose {
+    let skel = Skeleton::smpl22();
+    std::array::from_fn(|j| match skel.parent(j) {
+        Some(p) => (rot[p].inverse() * rot[j]).normalize(),
+        None => rot[j],
+    })
 }
 
 /// What tracking one reference did.
@@ -226,6 +228,9 @@ impl Simulator {
             // Without warm-starting, every substep rebuilds the joint impulses
             // from zero and a few iterations cannot hold the body up.
             warmstart_joints: true,
+            // The only obstacle is a half-space, which nothing tunnels
+            // through; CCD sweeps cost 3% of the step for nothing.
+            max_ccd_substeps: 0,
             ..IntegrationParameters::default()
         };
         let mut pipeline = PhysicsPipeline::new();
@@ -284,7 +289,24 @@ impl Simulator {
     /// Sets every joint motor to the reference local rotation of frame `i`,
     /// with the reference's joint velocity as feed-forward.
     fn drive_joints(&self, state: &mut SimState, targets: &Reference, i: usize) {
-        let (_, current) = state.pose();
+        let (pos, rot) = state.world_transforms();
+        let vel = std::array::from_fn(|j| state.body(j).velocity_at_point(pos[j]));
+        let current = local_rotations(&rot);
+        let mut local = targets.local[i];
+        balance::balanced_targets(
+            self.settings.balance,
+            &balance::Frame {
+                pos: &pos,
+                rot: &rot,
+                vel: &vel,
+            },
+            &balance::Frame {
+                pos: &targets.pos[i],
+                rot: &targets.rot[i],
+                vel: &targets.vel[i],
+            },
+            &mut local,
+        );
         for (j, &now) in current.iter().enumerate().skip(1) {
             let Some(h) = state.handles.joints[j] else {
                 continue;
@@ -295,7 +317,7 @@ impl Simulator {
             body::drive_joint(
                 &mut link.data,
                 j,
-                targets.local[i][j],
+                local[j],
                 now,
                 targets.local_angvel(i, j),
                 self.gains[j],

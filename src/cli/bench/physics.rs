@@ -24,6 +24,9 @@ pub struct Args {
     /// Solver iterations per substep (default: the settings' value).
     #[arg(long)]
     pub solver_iterations: Option<usize>,
+    /// Balance feedback gain, 0 for none (default: the settings' value).
+    #[arg(long)]
+    pub balance: Option<f32>,
 }
 
 #[derive(Debug, Serialize)]
@@ -36,6 +39,8 @@ struct Figure {
     step_hz: f32,
     /// Mean per-frame reward of the tracked walk: the run was stable.
     mean_reward: f32,
+    /// The assist's impulse over the walk as a share of body weight x time.
+    assist_share: f32,
     fell: bool,
 }
 
@@ -44,6 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = PhysicsSettings {
         substeps: args.substeps.unwrap_or(defaults.substeps),
         solver_iterations: args.solver_iterations.unwrap_or(defaults.solver_iterations),
+        balance: args.balance.unwrap_or(defaults.balance),
         ..defaults
     };
     let sim = Simulator::new(&settings);
@@ -80,6 +86,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             bodies: icmpg::motion::JOINTS,
             step_hz: walk.fps * settings.substeps as f32,
             mean_reward: rollout.rewards.iter().sum::<f32>() / rollout.rewards.len().max(1) as f32,
+            assist_share: rollout.assist.iter().sum::<f32>() / rollout.assist.len().max(1) as f32,
             fell: rollout.fell,
         };
         if args.json {
@@ -87,12 +94,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             writeln!(
                 out,
-                "{} thread(s): {:.0}x real time, {} bodies at {} Hz, mean R {:.3}{}",
+                "{} thread(s): {:.0}x real time, {} bodies at {} Hz, mean R {:.3}, assist share {:.3}{}",
                 figure.threads,
                 figure.realtime_factor,
                 figure.bodies,
                 figure.step_hz,
                 figure.mean_reward,
+                figure.assist_share,
                 if figure.fell { " (fell)" } else { "" }
             )?;
         }
