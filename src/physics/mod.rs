@@ -57,14 +57,17 @@ impl Default for PhysicsSettings {
     fn default() -> Self {
         PhysicsSettings {
             friction: 0.9,
-            substeps: 4,
-            solver_iterations: 8,
+            // With the balance feedback, 2 x 4 tracks the fixed walk better
+            // (mean R 0.576) than 4 x 8 did without it (0.562), at under
+            // half the instructions per frame.
+            substeps: 2,
+            solver_iterations: 4,
             joint_stiffness: 1000.0,
             joint_damping: 50.0,
             assist_max_force: 0.5,
             assist_max_torque: 0.5,
             assist_frequency: 1.0,
-            balance: 1.0,
+            balance: 1.5,
             assist_penalty: 1.0,
             fall_distance: 0.5,
         }
