@@ -16,7 +16,7 @@ pub(crate) const BODY_MASS: f32 = 70.0;
 
 /// Share of the body mass in each joint's segment (Winter / de Leva fractions,
 /// the trunk split over pelvis and three spine segments; sums to 1).
-pub(crate) const MASS_FRACTION: [f32; JOINTS] = [
+const MASS_FRACTION: [f32; JOINTS] = [
     0.142, // pelvis
     0.100, 0.100, // thighs
     0.100, // spine1 (abdomen)

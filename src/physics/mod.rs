@@ -43,8 +43,8 @@ pub struct PhysicsSettings {
     pub assist_max_torque: f32,
     /// Natural frequency of the assist's pull toward the reference root, Hz.
     pub assist_frequency: f32,
-    /// Gain of the balance feedback on the leg joint targets (hip and ankle
-    /// strategies; 0 turns it off and leaves balance to the assist).
+    /// Gain of the balance feedback on the stance hip targets (the hip
+    /// strategy; 0 turns it off and leaves balance to the assist).
     pub balance: f32,
     /// k in the reward's assist penalty exp(-k * assist / (m g)).
     pub assist_penalty: f32,
@@ -57,17 +57,17 @@ impl Default for PhysicsSettings {
     fn default() -> Self {
         PhysicsSettings {
             friction: 0.9,
-            // With the balance feedback, 2 x 4 tracks the fixed walk better
-            // (mean R 0.576) than 4 x 8 did without it (0.562), at under
-            // half the instructions per frame.
-            substeps: 2,
-            solver_iterations: 4,
+            // 3 x 4 would take 0.61 of the instructions per frame and, with
+            // the balance feedback, track the walks better, but standing
+            // then settles below R_phy 0.95 (mean R 0.952; 0.971 here).
+            substeps: 4,
+            solver_iterations: 8,
             joint_stiffness: 1000.0,
             joint_damping: 50.0,
             assist_max_force: 0.5,
             assist_max_torque: 0.5,
             assist_frequency: 1.0,
-            balance: 1.5,
+            balance: 1.0,
             assist_penalty: 1.0,
             fall_distance: 0.5,
         }

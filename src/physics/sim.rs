@@ -290,7 +290,6 @@ impl Simulator {
     /// with the reference's joint velocity as feed-forward.
     fn drive_joints(&self, state: &mut SimState, targets: &Reference, i: usize) {
         let (pos, rot) = state.world_transforms();
-        let vel = std::array::from_fn(|j| state.body(j).velocity_at_point(pos[j]));
         let current = local_rotations(&rot);
         let mut local = targets.local[i];
         balance::balanced_targets(
@@ -298,12 +297,10 @@ impl Simulator {
             &balance::Frame {
                 pos: &pos,
                 rot: &rot,
-                vel: &vel,
             },
             &balance::Frame {
                 pos: &targets.pos[i],
                 rot: &targets.rot[i],
-                vel: &targets.vel[i],
             },
             &mut local,
         );
