@@ -5,8 +5,9 @@
 //!
 //! An ankle strategy (tilting the stance legs to bring the capture point of
 //! the centre of mass over the reference's) was tried and left out: on the
-//! Bandai walks it tipped the body over the toes (walk_normal mean R 0.68 ->
-//! 0.08, a fall), as real gait shifts its weight ahead of any capture point.
+//! Bandai walks it tipped the body over (walk-left_normal mean R 0.69 -> 0.19
+//! at gain 1.5; at 3 substeps x 4 iterations walk_normal fell), as real gait
+//! keeps its weight ahead of the capture point the feedback pulled it to.
 
 use crate::motion::{JOINTS, Pose, Skeleton, joint};
 use glam::{Quat, Vec3};
