@@ -78,6 +78,19 @@ fn render_key_frames_when_asked() {
         draw(&m, &path);
         assert!(path.exists());
     }
+    // Real clips beside them, to compare by eye.
+    let real = std::env::var("ICMPG_RENDER_REAL").unwrap_or_default();
+    for file in real.split(',').filter(|f| !f.is_empty()) {
+        let file = std::path::Path::new(file);
+        let m = icmpg::io::bvh::read_bvh(file, &Default::default())
+            .expect("a readable BVH")
+            .resample(30.0);
+        let stem = file.file_stem().map(|s| s.to_string_lossy().to_string());
+        let path =
+            std::path::Path::new(&dir).join(format!("real_{}.png", stem.unwrap_or_default()));
+        draw(&m, &path);
+        assert!(path.exists());
+    }
     let _ = ActionParams::default();
 }
 

@@ -19,6 +19,8 @@ pub enum Command {
     ExportSft(super::export_sft::Args),
     /// Fit SemAligner's projection over the library's phrasings.
     TrainAligner(super::train_aligner::Args),
+    /// Hold the built-in motions' kinematic statistics against real mocap.
+    Calibrate(super::calibrate::Args),
 }
 
 pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
@@ -27,6 +29,7 @@ pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
         Command::List(a) => list(global, a),
         Command::ExportSft(a) => super::export_sft::run(global, a),
         Command::TrainAligner(a) => super::train_aligner::run(global, a),
+        Command::Calibrate(a) => super::calibrate::run(a),
     }
 }
 

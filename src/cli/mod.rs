@@ -3,6 +3,7 @@
 pub mod backend;
 pub mod batch;
 pub mod bench;
+pub mod calibrate;
 pub mod config;
 pub mod doctor;
 pub mod eval;

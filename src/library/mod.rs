@@ -8,7 +8,9 @@ use std::sync::LazyLock;
 
 pub mod actions;
 pub mod authored;
+pub mod calibrate;
 pub mod import;
+pub mod stats;
 pub mod store;
 
 pub use actions::{Action, ActionSet};

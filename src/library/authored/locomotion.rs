@@ -13,7 +13,7 @@ use std::f32::consts::{FRAC_PI_2, PI};
 pub(super) fn author(action: &str, spec: &Spec) -> Option<Motion> {
     let (a, s, e) = (spec.amp(), spec.speed(), spec.energy());
     let gait = match action {
-        "walk_forward" => Gait::walk(Vec3::Z * 0.7 * a * s.sqrt(), 0.55 / s.sqrt(), e),
+        "walk_forward" => Gait::walk(Vec3::Z * 0.62 * a * s.sqrt(), 0.55 / s.sqrt(), e),
         "walk_backward" => Gait {
             lean: -0.04,
             arm_swing: 0.25 * e,
@@ -61,11 +61,11 @@ pub(super) fn author(action: &str, spec: &Spec) -> Option<Motion> {
             lean: -0.02,
             ..Gait::walk(Vec3::Z * 0.6 * a, 0.55 / s, e)
         },
-        "jog" => Gait::run(1.0 * a, 11, 7, s, e),
-        "run" => Gait::run(1.3 * a, 10, 6, s, e),
+        "jog" => Gait::run(0.7 * a, 12, 7, s, e),
+        "run" => Gait::run(0.85 * a, 11, 6, s, e),
         "sprint" => Gait {
             lean: 0.3,
-            ..Gait::run(1.65 * a, 8, 4, s, e)
+            ..Gait::run(1.1 * a, 9, 4, s, e)
         },
         _ => return None,
     };
@@ -139,7 +139,7 @@ impl Gait {
             step_time,
             stance_time: stance as f32 / TOOL_FPS,
             width: 0.07,
-            lift: 0.18 + 0.12 * step_len,
+            lift: 0.1 + 0.12 * step_len,
             heel_off: 0.5,
             arm_swing: 0.7 * energy,
             elbow: 1.4,

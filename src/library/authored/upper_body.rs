@@ -72,6 +72,11 @@ fn wave(spec: &Spec, both: bool) -> Motion {
             -0.05 * up * outward(side)
         };
         b.neck.bend = -0.1 * up;
+        // The weight settles on the other foot and rocks with the hand, as a
+        // standing person's does.
+        let o = outward(side);
+        b.pelvis.x -= (0.015 * up + 0.006 * swing * e.min(1.3)) * if both { 0.0 } else { o };
+        b.pelvis.z += 0.006 * swing * if both { 1.0 } else { 0.0 };
     })
 }
 
@@ -119,9 +124,11 @@ fn strike(b: &mut Body, side: usize, p: f32, amp: f32, energy: f32) {
         hand: guard(side).lerp(target, out),
         pole: elbow_out(side),
     };
-    // The trunk turns into the punch.
+    // The trunk turns into the punch and the weight goes with it, over the
+    // staggered feet.
     b.spine.turn += -0.3 * out * outward(side) * energy.min(1.2);
     b.pelvis_tilt.turn += -0.12 * out * outward(side);
+    b.pelvis.z += 0.15 * amp.min(1.2) * out;
 }
 
 /// Fists up, the `lead` foot forward and the other back.
@@ -132,6 +139,8 @@ fn boxing_stance(b: &mut Body, w: f32, lead: usize) {
     b.feet[lead].ankle.z += 0.12;
     b.feet[1 - lead].ankle.z -= 0.12;
     b.pelvis.y = standing_height() - 0.05 * w;
+    // On guard the weight sits back a little.
+    b.pelvis.z -= 0.05 * w;
     b.neck.bend = 0.1 * w;
 }
 

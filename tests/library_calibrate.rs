@@ -1,0 +1,84 @@
+//! The built-in library held against real mocap: `icmpg library calibrate`
+//! over the Bandai Namco clips finds the built-in gaits and gestures inside
+//! the range real people span. (Its one kick is a head-high stepping kick,
+//! one actor's take, so the built-in kick is reported but not held to it;
+//! it has no side steps: its walk-left and walk-right face the way they go.)
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bandai_dir() -> Option<PathBuf> {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = PathBuf::from(format!("{root}/../shared/mocap/bandai1"));
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "{} must exist under CI",
+        dir.display()
+    );
+    eprintln!(
+        "note: {} is absent; skipping the calibration test",
+        dir.display()
+    );
+    None
+}
+
+#[test]
+fn built_in_gaits_and_gestures_lie_inside_the_real_range() {
+    let Some(dir) = bandai_dir() else { return };
+    let out = Command::new(env!("CARGO_BIN_EXE_icmpg"))
+        .args(["library", "calibrate", "--json", "--against"])
+        .arg(&dir)
+        .env(
+            "ICMPG_HOME",
+            std::env::temp_dir().join("icmpg-calibrate-test"),
+        )
+        .output()
+        .expect("icmpg runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let actions = report["actions"].as_array().expect("actions");
+    let mut outside = Vec::new();
+    for expected in [
+        "walk_forward",
+        "run",
+        "sprint",
+        "walk_backward",
+        "wave",
+        "bow",
+        "punch",
+    ] {
+        let Some(action) = actions.iter().find(|a| a["action"] == expected) else {
+            panic!("no real counterpart matched to {expected}: {report:#}");
+        };
+        let rows = action["rows"].as_array().expect("rows");
+        assert!(rows.len() >= 3, "{expected}: {rows:?}");
+        for row in rows {
+            let r = &row["real"];
+            println!(
+                "{expected:14} {:20} built-in {:8.3}  real {:8.3} .. {:8.3} (median {:8.3}, {} clips){}",
+                row["name"].as_str().unwrap_or("?"),
+                row["builtin"].as_f64().unwrap_or(f64::NAN),
+                r["min"].as_f64().unwrap_or(f64::NAN),
+                r["max"].as_f64().unwrap_or(f64::NAN),
+                r["median"].as_f64().unwrap_or(f64::NAN),
+                r["clips"],
+                if row["inside"] == true {
+                    ""
+                } else {
+                    "  OUTSIDE"
+                }
+            );
+            if row["inside"] != true {
+                outside.push(format!("{expected}.{}", row["name"]));
+            }
+        }
+    }
+    assert!(outside.is_empty(), "outside the real range: {outside:?}");
+}
