@@ -8,8 +8,10 @@ use std::sync::LazyLock;
 
 pub mod actions;
 pub mod authored;
+pub mod calibrate;
 pub mod import;
 pub mod labels;
+pub mod stats;
 pub mod store;
 
 pub use actions::{Action, ActionSet};
