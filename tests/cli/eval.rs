@@ -1,0 +1,75 @@
+//! `icmpg eval` on the shipped prompt set: MPG against the open-loop ablation.
+
+use crate::common::{command, shared_home};
+use serde_json::Value;
+
+fn eval(home: &std::path::Path, extra: &[&str]) -> Value {
+    let prompts = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prompts.txt");
+    let out = command(home)
+        .args(["eval", "--prompts", prompts, "--json", "--seed", "0"])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
+    let home = shared_home();
+    let mpg = eval(&home, &["--verbose"]);
+    let open = eval(&home, &["--open-loop"]);
+    let n = mpg["prompts"].as_u64().unwrap();
+    assert!(n >= 10);
+    assert_eq!(mpg["rows"].as_array().unwrap().len() as u64, n);
+    assert!(open.get("rows").is_none());
+    for key in [
+        "success_rate",
+        "r_phy_mean",
+        "r_sem_mean",
+        "elapsed_ms_median",
+    ] {
+        assert!(mpg[key].is_number(), "{key}");
+    }
+    let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    let err = |v: &Value| v["phys_err_mm"]["total"].as_f64().unwrap();
+    eprintln!(
+        "MPG: success {:.2} Phys-Err {:.2} R_phy {:.3} R_sem {:.3}; open loop: success {:.2} Phys-Err {:.2} R_phy {:.3} R_sem {:.3}",
+        f(&mpg, "success_rate"),
+        err(&mpg),
+        f(&mpg, "r_phy_mean"),
+        f(&mpg, "r_sem_mean"),
+        f(&open, "success_rate"),
+        err(&open),
+        f(&open, "r_phy_mean"),
+        f(&open, "r_sem_mean"),
+    );
+    // Selection by simulation and words beats taking what comes.
+    assert!(f(&mpg, "r_phy_mean") > f(&open, "r_phy_mean"));
+    assert!(f(&mpg, "success_rate") >= f(&open, "success_rate"));
+    assert!(f(&mpg, "r_sem_mean") >= f(&open, "r_sem_mean"));
+}
+
+#[test]
+fn an_empty_or_missing_prompt_file_is_an_error() {
+    let home = shared_home();
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.txt");
+    std::fs::write(&empty, "# nothing\n\n").unwrap();
+    for path in [empty, dir.path().join("absent.txt")] {
+        let out = command(&home)
+            .args(["eval", "--prompts", path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+    }
+}

@@ -1,0 +1,8 @@
+//! The command line, run as the real binary.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod batch;
+mod config;
+mod eval;
+mod generate;

@@ -1,0 +1,5 @@
+//! The MPG engine driven through its handle.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod event_loop;

@@ -1,0 +1,6 @@
+//! Reading and writing motion files.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod npz_numpy;
+mod real_mocap;

@@ -1,0 +1,8 @@
+//! The motion library: import, physics, sides and its codebook.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod import;
+mod physics;
+mod sides;
+mod tokens;

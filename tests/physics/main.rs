@@ -1,0 +1,7 @@
+//! Rollouts in rapier3d: candidates, tracking, real mocap.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod candidates;
+mod mocap;
+mod tracking;

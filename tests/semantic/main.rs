@@ -1,0 +1,10 @@
+//! Scoring motion against words: the built-in scorer and the ONNX models.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod library;
+mod onnx_decoder;
+mod onnx_image;
+mod onnx_models_fetch;
+mod onnx_text;
+mod train_aligner;
