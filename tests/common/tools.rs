@@ -103,55 +103,77 @@ fn set_up_python() -> Result<Python, String> {
     let venv = dir.join("venv");
     let site = dir.join("site");
     let stamp = dir.join("python-installed.txt");
-    let python = |with_venv: bool| match with_venv {
-        true => Python {
-            exe: venv.join("bin/python3"),
-            site: None,
-        },
-        false => Python {
-            exe: "python3".into(),
-            site: Some(site.clone()),
-        },
+    let python = |with_venv: bool| {
+        if with_venv {
+            Python {
+                exe: venv.join("bin/python3"),
+                site: None,
+            }
+        } else {
+            Python {
+                exe: "python3".into(),
+                site: Some(site.clone()),
+            }
+        }
     };
     if std::fs::read_to_string(&stamp).is_ok_and(|s| s == REQUIREMENTS) {
         return Ok(python(venv.is_dir()));
     }
     let _ = std::fs::remove_file(&stamp);
-    let requirements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/requirements-python.txt");
-    let pip_args = [
-        "-m",
-        "pip",
-        "install",
-        "--quiet",
-        "--disable-pip-version-check",
-        "--retries",
-        "2",
-        "--timeout",
-        "30",
-        "-r",
-    ];
+    let (with_deps, bare) = requirements();
     let made = match make_venv(&venv) {
-        Ok(()) => {
-            run(python(true).command().args(pip_args).arg(&requirements))?;
-            python(true)
-        }
+        Ok(()) => python(true),
         Err(why) => {
             eprintln!("note: no venv ({why}); installing with pip --target");
             let _ = std::fs::remove_dir_all(&venv);
             if run(Command::new("python3").args(["-m", "pip", "--version"])).is_err() {
                 apt_install("python3-pip")?;
             }
-            run(Command::new("python3")
-                .args(pip_args)
-                .arg(&requirements)
-                .arg("--upgrade")
-                .arg("--target")
-                .arg(&site))?;
             python(false)
         }
     };
+    for (packages, extra) in [(with_deps, None), (bare, Some("--no-deps"))] {
+        if packages.is_empty() {
+            continue;
+        }
+        let mut pip = Command::new(&made.exe);
+        pip.args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+        ])
+        .args(["--retries", "2", "--timeout", "30"])
+        .args(extra)
+        .args(&packages);
+        if let Some(site) = &made.site {
+            pip.arg("--upgrade").arg("--target").arg(site);
+        }
+        run(&mut pip)?;
+    }
     std::fs::write(&stamp, REQUIREMENTS).map_err(|e| format!("{}: {e}", stamp.display()))?;
     Ok(made)
+}
+
+/// The requirement lines, split into those installed with their
+/// dependencies and those marked `# no-deps`.
+fn requirements() -> (Vec<&'static str>, Vec<&'static str>) {
+    let mut with_deps = Vec::new();
+    let mut bare = Vec::new();
+    for line in REQUIREMENTS.lines() {
+        let (package, comment) = line.split_once('#').unwrap_or((line, ""));
+        let package = package.trim();
+        if package.is_empty() {
+            continue;
+        }
+        if comment.trim() == "no-deps" {
+            bare.push(package);
+        } else {
+            with_deps.push(package);
+        }
+    }
+    (with_deps, bare)
 }
 
 /// A venv with pip; Debian's python3 needs `python3-venv` for that.
