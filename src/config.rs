@@ -20,6 +20,7 @@ pub struct Config {
     pub semantic: crate::semantic::SemanticSettings,
     pub tui: crate::tui::TuiSettings,
     pub export: crate::io::ExportSettings,
+    pub log: crate::logging::LogSettings,
 }
 
 /// File name of the settings file inside the config dir.

@@ -8,6 +8,7 @@ pub mod config;
 pub mod io;
 pub mod library;
 pub mod llm;
+pub mod logging;
 pub mod motion;
 pub mod mpg;
 pub mod physics;

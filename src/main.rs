@@ -45,6 +45,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    cli::start_log(&cli.global);
     let result = match cli.command {
         None => cli::tui::run(&cli.global, cli.tui),
         Some(Command::Generate(a)) => cli::generate::run(&cli.global, a),

@@ -1,5 +1,5 @@
 //! `icmpg doctor`: is the LLM server up, which models it lists, is ONNX
-//! Runtime found.
+//! Runtime found, where the log file is.
 
 use super::GlobalArgs;
 use super::backend::{BackendArgs, llm_settings};
@@ -63,6 +63,10 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     match &ort.found {
         Some(path) => println!("ONNX Runtime: found at {}", path.display()),
         None => println!("ONNX Runtime: {}", ort.not_found_message()),
+    }
+    match icmpg::logging::log_file() {
+        Some(path) => println!("Log: {}", path.display()),
+        None => println!("Log: no data directory (set ICMPG_HOME)"),
     }
     if in_use && !server_ok {
         anyhow::bail!("the configured LLM server does not answer (see above)");

@@ -6,3 +6,4 @@ mod batch;
 mod config;
 mod eval;
 mod generate;
+mod log;
