@@ -369,7 +369,8 @@ pub fn parse_clip(text: &str, source_name: &str) -> Result<BvhClip, BvhError> {
         return Err(w.error(format!("frame time {frame_time} must be positive")));
     }
     let frame_count = frame_count as usize;
-    let mut frames = Vec::with_capacity(frame_count);
+    // The count is the file's claim: reserve no more than its text could hold.
+    let mut frames = Vec::with_capacity(frame_count.min(text.len()));
     for f in 0..frame_count {
         let mut values = Vec::with_capacity(channel_count);
         for _ in 0..channel_count {

@@ -7,6 +7,7 @@
 #![allow(dead_code)]
 
 pub mod llm_server;
+pub mod mutate;
 pub mod onnx;
 pub mod tools;
 

@@ -2,5 +2,6 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod mutation;
 mod npz_numpy;
 mod real_mocap;

@@ -4,4 +4,5 @@ mod common;
 
 mod cli;
 mod kitml;
+mod reply_mutation;
 mod server;
