@@ -1,0 +1,7 @@
+//! Reading and writing motion files.
+#[path = "../common/mod.rs"]
+mod common;
+
+mod mutation;
+mod npz_numpy;
+mod real_mocap;
