@@ -19,7 +19,7 @@ pub enum Command {
     Mpg(mpg::Args),
     /// Physics rollouts: real-time factor of tracking a 10 s walk.
     Physics(physics::Args),
-    /// Built-in text encoder sentences per second and SemAligner query time.
+    /// Text encoders' sentences per second (built-in, sentence model) and SemAligner query time.
     Text(text::Args),
     /// Render time of one 160x48 TUI frame mid-run.
     Tui(tui::Args),

@@ -1,5 +1,5 @@
 //! `icmpg doctor`: is the LLM server up, which models it lists, is ONNX
-//! Runtime found.
+//! Runtime found, which text encoder is set and does it load.
 
 use super::GlobalArgs;
 use super::backend::{BackendArgs, llm_settings};
@@ -64,10 +64,37 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         Some(path) => println!("ONNX Runtime: found at {}", path.display()),
         None => println!("ONNX Runtime: {}", ort.not_found_message()),
     }
+    let text = icmpg::config::Config::load(global.config.as_deref())?.text;
+    let encoder_ok = text_encoder(&text);
     if in_use && !server_ok {
         anyhow::bail!("the configured LLM server does not answer (see above)");
     }
+    if !encoder_ok {
+        anyhow::bail!("the configured text encoder does not load (see above)");
+    }
     Ok(())
+}
+
+/// Prints the `[text] encoder` in force and whether it loads.
+fn text_encoder(settings: &icmpg::text::TextSettings) -> bool {
+    let setting: String = settings.encoder.clone().into();
+    match icmpg::text::encoder_from_settings(
+        settings,
+        icmpg::library::actions::ActionSet::builtin(),
+    ) {
+        Ok(encoder) => {
+            println!(
+                "Text encoder: {setting}: loads ({}, {} dimensions)",
+                encoder.name(),
+                encoder.dim()
+            );
+            true
+        }
+        Err(err) => {
+            println!("Text encoder: {setting}: does not load: {err}");
+            false
+        }
+    }
 }
 
 fn listed(models: &[String]) -> String {

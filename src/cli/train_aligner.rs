@@ -6,7 +6,7 @@ use super::GlobalArgs;
 use anyhow::Context;
 use icmpg::library::actions::ActionSet;
 use icmpg::text::aligner::{TrainOptions, train_projection};
-use icmpg::text::{SemAligner, TextEncoder, TextSettings};
+use icmpg::text::{EncoderKind, SemAligner, TextEncoder, TextSettings};
 use icmpg::tokens::Demonstration;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -16,8 +16,11 @@ pub struct Args {
     /// Where to write the projection (JSON); default: the cache dir's `aligner/`.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Use the ONNX sentence encoder in this folder (model.onnx + tokenizer.json)
-    /// instead of the built-in one.
+    /// The text encoder to fit on: `builtin`, `minilm` or a sentence model
+    /// folder; default: `[text] encoder` of the settings file.
+    #[arg(long, value_name = "ENCODER", conflicts_with = "onnx_model")]
+    pub encoder: Option<String>,
+    /// Use the ONNX sentence encoder in this folder (model.onnx + tokenizer.json).
     #[arg(long, value_name = "DIR")]
     pub onnx_model: Option<PathBuf>,
     /// Gradient steps over all pairs.
@@ -76,15 +79,22 @@ fn top3(aligner: &SemAligner, queries: &[Example]) -> f32 {
     hits as f32 / queries.len().max(1) as f32
 }
 
-pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
+pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let actions = ActionSet::builtin();
-    let settings = match &args.onnx_model {
-        Some(dir) => TextSettings {
-            encoder: icmpg::text::EncoderKind::Onnx,
+    let configured: TextSettings = icmpg::config::Config::load(global.config.as_deref())
+        .context("loading the settings file")?
+        .text;
+    let settings = match (&args.onnx_model, &args.encoder) {
+        (Some(dir), _) => TextSettings {
+            encoder: EncoderKind::Onnx,
             model_dir: Some(dir.clone()),
-            ..TextSettings::default()
+            ..configured
         },
-        None => TextSettings::default(),
+        (None, Some(name)) => TextSettings {
+            encoder: EncoderKind::from(name.clone()),
+            ..configured
+        },
+        (None, None) => configured,
     };
     let encoder: Arc<dyn TextEncoder> = icmpg::text::encoder_from_settings(&settings, actions)
         .context("building the text encoder")?;

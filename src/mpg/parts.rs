@@ -91,7 +91,7 @@ impl Parts {
         let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            ActionIndex::from_action_set(actions),
+            ActionIndex::from_action_set(actions).with_encoder(aligner.encoder()),
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
         let hash = library.content_hash();

@@ -270,6 +270,11 @@ impl SemAligner {
         SemAligner::from_demonstrations(encoder, demonstrations.s_dem.clone())
     }
 
+    /// The encoder it compares with (shared with whatever else matches text).
+    pub fn encoder(&self) -> Arc<dyn TextEncoder> {
+        Arc::clone(&self.encoder)
+    }
+
     pub fn from_demonstrations(
         encoder: Arc<dyn TextEncoder>,
         demonstrations: Vec<Demonstration>,

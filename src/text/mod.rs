@@ -1,8 +1,9 @@
 //! Text encoders and SemAligner retrieval.
 //!
 //! A `TextEncoder` turns a sentence into an L2-normalised vector; the
-//! built-in one needs no download, the ONNX one runs a sentence encoder
-//! (MiniLM style) through ONNX Runtime. `SemAligner` indexes the
+//! built-in one needs no download, the sentence encoder runs a BERT-family
+//! model (all-MiniLM-L6-v2) from its safetensors in Rust, the ONNX one runs
+//! an exported sentence encoder through ONNX Runtime. `SemAligner` indexes the
 //! demonstrations' texts so the generator's context holds the ones that fit a
 //! planned segment best.
 use serde::{Deserialize, Serialize};
@@ -10,8 +11,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub mod aligner;
+pub mod bert;
 pub mod builtin;
 pub mod onnx;
+pub mod sentence;
 
 pub use aligner::{Projection, SemAligner};
 pub use builtin::{BuiltinEncoder, DEFAULT_HASH_DIM, Lexicon};
@@ -59,13 +62,20 @@ pub enum TextError {
     Onnx(#[from] onnx::OnnxError),
     #[error(transparent)]
     Projection(#[from] aligner::ProjectionError),
+    #[error(transparent)]
+    Sentence(#[from] sentence::SentenceError),
+    #[error(
+        "`[text] encoder = \"minilm\"` needs the model: run `icmpg models install minilm --from PATH` or `icmpg models fetch minilm`"
+    )]
+    NoCacheDir,
     #[error(
         "`[text] encoder = \"onnx\"` needs a model: set `[text] model_dir`, or run `icmpg models fetch minilm`"
     )]
     NoModelDir,
 }
 
-/// Where `icmpg models fetch minilm` puts the sentence encoder.
+/// Where `icmpg models install minilm` and `icmpg models fetch minilm` put
+/// the sentence encoder.
 pub fn default_model_dir() -> Option<PathBuf> {
     crate::io::paths::cache_dir().map(|c| c.join("models").join("minilm"))
 }
@@ -75,7 +85,7 @@ pub fn encoder_from_settings(
     settings: &TextSettings,
     actions: &crate::library::actions::ActionSet,
 ) -> Result<Arc<dyn TextEncoder>, TextError> {
-    Ok(match settings.encoder {
+    Ok(match &settings.encoder {
         EncoderKind::Builtin => Arc::new(BuiltinEncoder::with_lexicon(
             Lexicon::from_actions(actions),
             settings.hash_dim,
@@ -91,6 +101,13 @@ pub fn encoder_from_settings(
                 settings.ort_library.as_deref(),
                 settings.max_tokens,
             )?)
+        }
+        EncoderKind::Minilm => {
+            let dir = default_model_dir().ok_or(TextError::NoCacheDir)?;
+            Arc::new(sentence::SentenceEncoder::load(&dir, settings.max_tokens)?)
+        }
+        EncoderKind::Folder(dir) => {
+            Arc::new(sentence::SentenceEncoder::load(dir, settings.max_tokens)?)
         }
     })
 }
@@ -112,15 +129,42 @@ pub fn aligner_from_settings(
     })
 }
 
-/// Which text encoder runs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// Which text encoder runs: `"builtin"`, `"minilm"` (the installed
+/// all-MiniLM-L6-v2), `"onnx"`, or the path of a sentence model folder.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(from = "String", into = "String")]
 pub enum EncoderKind {
     /// Hashed n-grams plus the action lexicon; no download.
     #[default]
     Builtin,
+    /// all-MiniLM-L6-v2 from the cache's `models/minilm`.
+    Minilm,
     /// A sentence encoder (`model.onnx` + `tokenizer.json`) through ONNX Runtime.
     Onnx,
+    /// A sentence-transformers folder (config.json, model.safetensors, tokenizer.json).
+    Folder(PathBuf),
+}
+
+impl From<String> for EncoderKind {
+    fn from(s: String) -> EncoderKind {
+        match s.as_str() {
+            "builtin" => EncoderKind::Builtin,
+            "minilm" => EncoderKind::Minilm,
+            "onnx" => EncoderKind::Onnx,
+            _ => EncoderKind::Folder(PathBuf::from(s)),
+        }
+    }
+}
+
+impl From<EncoderKind> for String {
+    fn from(k: EncoderKind) -> String {
+        match k {
+            EncoderKind::Builtin => "builtin".into(),
+            EncoderKind::Minilm => "minilm".into(),
+            EncoderKind::Onnx => "onnx".into(),
+            EncoderKind::Folder(p) => p.display().to_string(),
+        }
+    }
 }
 
 /// Which text encoder to use (the `[text]` table of the settings file).
@@ -136,7 +180,7 @@ pub struct TextSettings {
     pub ort_library: Option<PathBuf>,
     /// Hashed dimensions of the built-in encoder (the lexicon adds one per action).
     pub hash_dim: usize,
-    /// Longest input the ONNX encoder sees, in tokenizer tokens.
+    /// Longest input the sentence and ONNX encoders see, in tokenizer tokens.
     pub max_tokens: usize,
     /// A projection fitted by `icmpg library train-aligner`, applied to
     /// every embedding SemAligner compares.
@@ -182,6 +226,33 @@ mod tests {
             .err()
             .expect("no projection there");
         assert!(err.to_string().contains("/nonexistent/p.json"), "{err}");
+    }
+
+    #[test]
+    fn the_encoder_setting_reads_names_and_paths() {
+        let parse = |v: &str| -> EncoderKind {
+            let t: TextSettings = toml::from_str(&format!("encoder = {v:?}")).expect("parses");
+            t.encoder
+        };
+        assert_eq!(parse("builtin"), EncoderKind::Builtin);
+        assert_eq!(parse("minilm"), EncoderKind::Minilm);
+        assert_eq!(parse("onnx"), EncoderKind::Onnx);
+        assert_eq!(parse("/m/x"), EncoderKind::Folder("/m/x".into()));
+        let settings = TextSettings {
+            encoder: EncoderKind::Folder("/nonexistent/bert".into()),
+            ..TextSettings::default()
+        };
+        let back: TextSettings = toml::from_str(&toml::to_string(&settings).unwrap()).unwrap();
+        assert_eq!(back, settings);
+        let actions = crate::library::actions::ActionSet::builtin();
+        let err = encoder_from_settings(&settings, actions)
+            .err()
+            .expect("no model there")
+            .to_string();
+        assert!(
+            err.contains("/nonexistent/bert") && err.contains("config.json"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -1,9 +1,13 @@
-//! `icmpg bench text`: built-in text encoder throughput (sentences per
-//! second) and SemAligner retrieval latency, medians of several runs.
+//! `icmpg bench text`: text encoder throughput (sentences per second) of the
+//! built-in encoder and of the sentence model (when installed), and
+//! SemAligner retrieval latency, medians of several runs.
 
+use anyhow::Context;
 use icmpg::library::actions::ActionSet;
+use icmpg::text::sentence::SentenceEncoder;
 use icmpg::text::{BuiltinEncoder, SemAligner, TextEncoder};
 use icmpg::tokens::Demonstration;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -15,6 +19,13 @@ pub struct Args {
     /// Timed runs (the median is printed).
     #[arg(long, default_value_t = 7)]
     pub runs: usize,
+    /// The sentence model folder to time; default: the installed minilm
+    /// (skipped when there is none).
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
+    /// Sentences the sentence model encodes per timed run.
+    #[arg(long, default_value_t = 200)]
+    pub model_sentences: usize,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -88,7 +99,66 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         secs / queries as f64 * 1e6,
         args.runs
     );
+    let model = args.model.clone().or_else(|| {
+        icmpg::text::default_model_dir().filter(|d| d.join("model.safetensors").is_file())
+    });
+    match model {
+        Some(dir) => sentence_model(&dir, &pool, &args, &mut sink)?,
+        None => println!(
+            "sentence model: not installed, skipped (`icmpg models install minilm --from PATH`)"
+        ),
+    }
     // Keeps the optimiser from dropping the work.
     std::hint::black_box(sink);
+    Ok(())
+}
+
+/// One sentence at a time through the forward pass (nothing remembered),
+/// then a batch over both cores, then the same texts again from memory.
+fn sentence_model(
+    dir: &std::path::Path,
+    pool: &[String],
+    args: &Args,
+    sink: &mut f32,
+) -> anyhow::Result<()> {
+    let t = Instant::now();
+    let encoder = SentenceEncoder::load(dir, 128)
+        .with_context(|| format!("loading the sentence model in {}", dir.display()))?;
+    let load = t.elapsed().as_secs_f64();
+    let n = args.model_sentences.clamp(1, pool.len());
+    let texts: Vec<&str> = pool.iter().take(n).map(String::as_str).collect();
+    let runs = args.runs.min(3);
+    let secs = time(runs, || {
+        for text in &texts {
+            *sink += encoder.try_encode(text).map_or(0.0, |v| v[0]);
+        }
+    });
+    println!(
+        "sentence model ({}, dim {}, loaded in {:.2} s): {:.0} sentences/s one at a time (median of {runs} runs of {n})",
+        encoder.name(),
+        encoder.dim(),
+        load,
+        n as f64 / secs
+    );
+    let t = Instant::now();
+    *sink += encoder
+        .encode_batch(&texts)
+        .iter()
+        .map(|v| v[0])
+        .sum::<f32>();
+    let batch = t.elapsed().as_secs_f64();
+    let remembered = time(args.runs, || {
+        *sink += encoder
+            .encode_batch(&texts)
+            .iter()
+            .map(|v| v[0])
+            .sum::<f32>();
+    });
+    println!(
+        "sentence model batch of {n}: {:.0} sentences/s across {} threads; again from memory: {:.0} sentences/s",
+        n as f64 / batch,
+        rayon::current_num_threads(),
+        n as f64 / remembered
+    );
     Ok(())
 }
