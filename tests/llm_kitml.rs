@@ -14,17 +14,17 @@ use std::path::PathBuf;
 
 const CAPTIONS: usize = 100;
 /// The sample the planner's word lists were tuned on.
-const TUNED_SEED: u64 = 20_240_531;
+pub const TUNED_SEED: u64 = 20_240_531;
 const REQUIRED_RATE: f64 = 0.9;
 /// A second sample, disjoint from the tuned one, labelled before any tuning on
 /// it (80.6% then). Its floor is the rate after the general changes since
 /// (light verbs, subject participles, pushes from the side, moves "to the
 /// left", "to the front": 87.1%, 121 of 139) less 2.5 points, so a change that only fits the tuned
 /// sample shows here.
-const HELD_OUT_SEED: u64 = 7_190_823;
+pub const HELD_OUT_SEED: u64 = 7_190_823;
 const HELD_OUT_FLOOR: f64 = 0.846;
 
-fn annotations() -> Option<Vec<String>> {
+pub fn annotations() -> Option<Vec<String>> {
     // The crate sits beside shared/ in a checkout, one level deeper in a worktree.
     let root = env!("CARGO_MANIFEST_DIR");
     let file = "shared/mocap/labels/kitml_annotations_tmr.json";
@@ -55,7 +55,7 @@ fn annotations() -> Option<Vec<String>> {
 }
 
 /// `CAPTIONS` distinct caption indices drawn with `seed`, none of them in `taken`.
-fn sample(count: usize, seed: u64, taken: &[usize]) -> Vec<usize> {
+pub fn sample(count: usize, seed: u64, taken: &[usize]) -> Vec<usize> {
     let mut rng = Rng::new(seed);
     let mut picked: Vec<usize> = Vec::new();
     while picked.len() < CAPTIONS.min(count - taken.len()) {
@@ -91,10 +91,16 @@ fn labels(text: &str) -> BTreeMap<String, Expect> {
         .collect()
 }
 
-/// The share of the captions' clauses the planner maps right, checked
-/// against the labels in `label_file`; fails on a clause without a label or a
-/// label no clause uses.
-fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file: &str) -> f64 {
+/// The share of the captions' clauses the planner over `index` maps right,
+/// checked against the labels in `label_file`; fails on a clause without a
+/// label or a label no clause uses.
+pub fn clause_rate(
+    index: ActionIndex,
+    all: &[String],
+    captions: &[usize],
+    label_text: &str,
+    label_file: &str,
+) -> f64 {
     let set = ActionSet::builtin();
     let labels = labels(label_text);
     for expect in labels.values() {
@@ -107,7 +113,7 @@ fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file:
             }
         }
     }
-    let planner = OfflinePlanner::new(ActionIndex::from_action_set(set));
+    let planner = OfflinePlanner::new(index);
     let mut unlabelled = Vec::new();
     let mut misses = Vec::new();
     let mut total = 0;
@@ -173,6 +179,7 @@ fn the_offline_planner_maps_kit_ml_clauses_to_the_right_action() {
     let Some(all) = annotations() else { return };
     let tuned = sample(all.len(), TUNED_SEED, &[]);
     let rate = clause_rate(
+        ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &tuned,
         include_str!("data/kitml_clauses.tsv"),
@@ -192,6 +199,7 @@ fn the_offline_planner_generalises_to_held_out_kit_ml_captions() {
     let tuned = sample(all.len(), TUNED_SEED, &[]);
     let held_out = sample(all.len(), HELD_OUT_SEED, &tuned);
     let rate = clause_rate(
+        ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &held_out,
         include_str!("data/kitml_clauses_heldout.tsv"),
