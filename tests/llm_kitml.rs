@@ -22,7 +22,7 @@ const REQUIRED_RATE: f64 = 0.9;
 /// left", "to the front": 87.1%, 121 of 139) less 2.5 points, so a change that only fits the tuned
 /// sample shows here.
 pub const HELD_OUT_SEED: u64 = 7_190_823;
-const HELD_OUT_FLOOR: f64 = 0.846;
+pub const HELD_OUT_FLOOR: f64 = 0.846;
 
 pub fn annotations() -> Option<Vec<String>> {
     // The crate sits beside shared/ in a checkout, one level deeper in a worktree.

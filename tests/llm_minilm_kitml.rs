@@ -38,20 +38,122 @@ fn fresh(all: &[String]) -> Vec<usize> {
         .collect()
 }
 
-#[test]
-fn print_fresh_clauses() {
-    let Some(all) = kitml::annotations() else {
-        return;
-    };
-    let planner = icmpg::llm::offline::OfflinePlanner::new(ActionIndex::from_action_set(
-        ActionSet::builtin(),
-    ));
-    let mut seen = std::collections::BTreeSet::new();
-    for i in fresh(&all) {
-        for c in planner.clauses(&all[i]) {
-            if seen.insert(c.clone()) {
-                println!("CLAUSE\t{c}\t\t{}", all[i]);
-            }
-        }
+/// Clause rates (tuned, held-out, fresh) of the lexicon with `encoder` behind it.
+fn rates(encoder: Arc<dyn TextEncoder>) -> Option<[f64; 3]> {
+    let all = kitml::annotations()?;
+    let set = ActionSet::builtin();
+    let index = || ActionIndex::from_action_set(set).with_encoder(Arc::clone(&encoder));
+    let tuned = kitml::sample(all.len(), kitml::TUNED_SEED, &[]);
+    let held_out = kitml::sample(all.len(), kitml::HELD_OUT_SEED, &tuned);
+    let rates = [
+        kitml::clause_rate(
+            index(),
+            &all,
+            &tuned,
+            include_str!("data/kitml_clauses.tsv"),
+            "tests/data/kitml_clauses.tsv",
+        ),
+        kitml::clause_rate(
+            index(),
+            &all,
+            &held_out,
+            include_str!("data/kitml_clauses_heldout.tsv"),
+            "tests/data/kitml_clauses_heldout.tsv",
+        ),
+        kitml::clause_rate(
+            index(),
+            &all,
+            &fresh(&all),
+            include_str!("data/kitml_clauses_fresh.tsv"),
+            "tests/data/kitml_clauses_fresh.tsv",
+        ),
+    ];
+    println!(
+        "{}: tuned {:.1}%, held-out {:.1}%, fresh {:.1}%",
+        encoder.name(),
+        100.0 * rates[0],
+        100.0 * rates[1],
+        100.0 * rates[2]
+    );
+    Some(rates)
+}
+
+/// Both unseen samples stay above the held-out floor of tests/llm_kitml.rs
+/// (set before these encoders were measured, never raised from them).
+fn check(rates: [f64; 3]) {
+    for (rate, name) in rates[1..].iter().zip(["held-out", "fresh"]) {
+        assert!(
+            *rate >= kitml::HELD_OUT_FLOOR,
+            "{name}: {:.1}% below the floor {:.1}%",
+            100.0 * rate,
+            100.0 * kitml::HELD_OUT_FLOOR
+        );
     }
+}
+
+#[test]
+fn kit_ml_clauses_with_minilm_behind_the_word_lists() {
+    let Some(encoder) = minilm() else { return };
+    if let Some(r) = rates(encoder) {
+        check(r);
+    }
+}
+
+#[test]
+fn kit_ml_clauses_with_the_builtin_encoder_behind_the_word_lists() {
+    let encoder = Arc::new(BuiltinEncoder::new(ActionSet::builtin()));
+    if let Some(r) = rates(encoder) {
+        check(r);
+    }
+}
+
+/// Clauses in words the action set's lists do not hold, and what a person
+/// would call right (labelled before MiniLM was run on them).
+const UNKNOWN_WORDS: [(&str, &[&str]); 10] = [
+    ("a person saunters down the street", &["walk_forward"]),
+    ("someone scurries away", &["run", "jog", "sprint"]),
+    ("she curtsies", &["bow"]),
+    ("takes a swing with a club", &["punch", "throw"]),
+    ("someone plops down onto the sofa", &["sit_down"]),
+    ("a person shimmies", &["dance"]),
+    ("he hurdles", &["leap", "jump_forward"]),
+    ("a man stoops to grab a coin", &["pick_up", "bend_forward"]),
+    ("he beckons someone over", &["wave", "point"]),
+    ("a person applauds the performers", &["clap"]),
+];
+
+/// The encoder adds matches the word lists cannot make, and the swing of a
+/// club reaches a striking action.
+#[test]
+fn minilm_reaches_actions_the_word_lists_do_not_name() {
+    let Some(encoder) = minilm() else { return };
+    let set = ActionSet::builtin();
+    let words_only = ActionIndex::from_action_set(set);
+    let with_minilm = ActionIndex::from_action_set(set).with_encoder(encoder);
+    let (mut by_words, mut by_minilm) = (0, 0);
+    for (clause, wanted) in UNKNOWN_WORDS {
+        let right = |m: Option<icmpg::llm::offline::ActionMatch>| {
+            m.is_some_and(|m| wanted.contains(&m.name.as_str()))
+        };
+        let (lexicon, chosen) = (words_only.best(clause), with_minilm.best(clause));
+        println!(
+            "{clause:?}: word lists {:?}, with MiniLM {:?} (right: {wanted:?})",
+            lexicon.as_ref().map(|m| &m.name),
+            chosen.as_ref().map(|m| (&m.name, m.score))
+        );
+        by_words += usize::from(right(lexicon));
+        by_minilm += usize::from(right(chosen));
+    }
+    println!(
+        "of {}: {by_words} right by the word lists, {by_minilm} with MiniLM behind them",
+        UNKNOWN_WORDS.len()
+    );
+    assert!(by_minilm > by_words, "{by_minilm} against {by_words}");
+    let swing = with_minilm
+        .best("takes a swing with a club")
+        .map(|m| m.name);
+    assert!(
+        matches!(swing.as_deref(), Some("throw" | "punch")),
+        "{swing:?}"
+    );
 }

@@ -84,6 +84,11 @@ fn fetch_puts_checked_files_in_the_cache() {
             (tokenizer.clone(), sha(&tokenizer)),
         ),
     ]);
+    let mut files = files;
+    // The safetensors set beside the ONNX export; fetch checks only sizes and hashes.
+    for name in ["config.json", "model.safetensors", "1_Pooling/config.json"] {
+        files.insert(format!("/repo/{name}"), (b"{}".to_vec(), sha(b"{}")));
+    }
     let base = serve(files);
     let home = tempfile::tempdir().expect("temp dir");
     let out = fetch(home.path(), &base);

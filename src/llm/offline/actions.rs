@@ -362,8 +362,8 @@ struct IndexedAction {
     secondary: BTreeSet<String>,
     modifiers: BTreeSet<String>,
     bag: BTreeSet<String>,
-    /// The verb, synonyms and phrasings, for the text encoder.
-    text: String,
+    /// The verb, synonyms and phrasings, each a sentence for the text encoder.
+    texts: Vec<String>,
 }
 
 /// The best action for a clause and how sure the match is.
@@ -378,7 +378,7 @@ pub struct ActionMatch {
     pub by_head: bool,
 }
 
-/// A text encoder and each action's embedding under it.
+/// A text encoder and, per action, the mean embedding of its sentences.
 #[derive(Clone)]
 struct Embedded {
     encoder: Arc<dyn TextEncoder>,
@@ -467,14 +467,13 @@ impl ActionIndex {
                     && !DIRECTIONS.contains(&w.as_str())
             })
             .collect();
-        let text = std::iter::once(format!("he {verb}"))
-            .chain(synonyms.iter().cloned())
+        let texts = std::iter::once(format!("he {verb}"))
+            .chain(synonyms.iter().map(|s| format!("he {s}")))
             .chain(phrasings.iter().cloned())
-            .collect::<Vec<_>>()
-            .join(". ");
+            .collect();
         self.embedded = None;
         self.actions.push(IndexedAction {
-            text,
+            texts,
             name: name.to_string(),
             verb: verb.to_string(),
             frames,
@@ -505,8 +504,20 @@ impl ActionIndex {
     /// Matches by meaning through `encoder` where a clause's words name no
     /// action ("he saunters" with an encoder that knows "saunter").
     pub fn with_encoder(mut self, encoder: Arc<dyn TextEncoder>) -> ActionIndex {
-        let texts: Vec<&str> = self.actions.iter().map(|a| a.text.as_str()).collect();
-        let actions = encoder.encode_batch(&texts);
+        // Each sentence alone, then their mean: a sentence encoder blurs a
+        // run of sentences into one, and one stray phrasing should not decide.
+        let actions = self
+            .actions
+            .iter()
+            .map(|a| {
+                let texts: Vec<&str> = a.texts.iter().map(String::as_str).collect();
+                let mut mean = vec![0.0f32; encoder.dim()];
+                for v in encoder.encode_batch(&texts) {
+                    mean.iter_mut().zip(&v).for_each(|(m, x)| *m += x);
+                }
+                mean
+            })
+            .collect();
         self.embedded = Some(Embedded { encoder, actions });
         self
     }
@@ -558,7 +569,7 @@ impl ActionIndex {
         Some(self.by_meaning(clause).map(|(m, _)| m).unwrap_or(by_words))
     }
 
-    /// The action whose text the encoder finds closest, with the cosine.
+    /// The action whose sentences the encoder finds closest, with the cosine.
     fn by_meaning(&self, clause: &str) -> Option<(ActionMatch, f32)> {
         let embedded = self.embedded.as_ref()?;
         let query = embedded.encoder.encode(clause);
