@@ -87,7 +87,11 @@ impl BertConfig {
             path: shown(),
             reason,
         };
-        if config.num_attention_heads == 0 || config.hidden_size % config.num_attention_heads != 0 {
+        if config.num_attention_heads == 0
+            || !config
+                .hidden_size
+                .is_multiple_of(config.num_attention_heads)
+        {
             return Err(bad(format!(
                 "hidden_size {} does not split into {} attention heads",
                 config.hidden_size, config.num_attention_heads
