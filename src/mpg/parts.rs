@@ -91,7 +91,11 @@ impl Parts {
         let prompt_dir = crate::io::paths::config_dir().map(|d| d.join("prompts"));
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            ActionIndex::from_action_set(actions).with_encoder(aligner.encoder()),
+            // The built-in encoder knows only the word lists' words: nothing to add.
+            match config.text.encoder {
+                crate::text::EncoderKind::Builtin => ActionIndex::from_action_set(actions),
+                _ => ActionIndex::from_action_set(actions).with_encoder(aligner.encoder()),
+            },
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
         let hash = library.content_hash();
