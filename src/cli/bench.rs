@@ -22,7 +22,7 @@ pub enum Command {
     Physics(physics::Args),
     /// Built-in semantic scorer: training time and candidates scored per second.
     Semantic(semantic::Args),
-    /// Built-in text encoder sentences per second and SemAligner query time.
+    /// Text encoders' sentences per second (built-in, sentence model) and SemAligner query time.
     Text(text::Args),
     /// Render time of one 160x48 TUI frame mid-run.
     Tui(tui::Args),

@@ -135,7 +135,11 @@ impl Parts {
         let lexicon = crate::llm::offline::Lexicon::load(config_dir.as_deref())?;
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            ActionIndex::from_action_set_with(actions, lexicon)?,
+            // The built-in encoder knows only the word lists' words: nothing to add.
+            match config.text.encoder {
+                crate::text::EncoderKind::Builtin => ActionIndex::from_action_set_with(actions, lexicon)?,
+                _ => ActionIndex::from_action_set_with(actions, lexicon)?.with_encoder(aligner.encoder()),
+            },
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
         let hash = active.library.content_hash();

@@ -11,17 +11,17 @@ use icmpg::llm::offline::{ActionIndex, OfflinePlanner};
 use icmpg::rng::Rng;
 use std::collections::BTreeMap;
 
-const CAPTIONS: usize = 100;
+pub const CAPTIONS: usize = 100;
 /// The sample the planner's word lists were tuned on.
-const TUNED_SEED: u64 = 20_240_531;
+pub const TUNED_SEED: u64 = 20_240_531;
 const REQUIRED_RATE: f64 = 0.9;
 /// A second sample, disjoint from the tuned one, labelled before any tuning on
 /// it (80.6% then). Its floor is the rate after the general changes since
 /// (light verbs, subject participles, pushes from the side, moves "to the
 /// left", "to the front": 87.1%, 121 of 139) less 2.5 points, so a change that only fits the tuned
 /// sample shows here.
-const HELD_OUT_SEED: u64 = 7_190_823;
-const HELD_OUT_FLOOR: f64 = 0.846;
+pub const HELD_OUT_SEED: u64 = 7_190_823;
+pub const HELD_OUT_FLOOR: f64 = 0.846;
 /// A third sample, disjoint from both, of fewer captions: its clauses were
 /// listed without the planner's choices and labelled before it was run.
 const THIRD_SEED: u64 = 3_141_593;
@@ -29,7 +29,7 @@ const THIRD_CAPTIONS: usize = 40;
 /// Its first measure (39 of 49, 79.6%) less 2.5 points.
 const THIRD_FLOOR: f64 = 0.771;
 
-fn annotations() -> Option<Vec<String>> {
+pub fn annotations() -> Option<Vec<String>> {
     let path = crate::common::mocap("labels/kitml_annotations_tmr.json")?;
     let text = std::fs::read_to_string(path).unwrap();
     let clips: BTreeMap<String, serde_json::Value> = serde_json::from_str(&text).unwrap();
@@ -43,7 +43,7 @@ fn annotations() -> Option<Vec<String>> {
 }
 
 /// `captions` distinct caption indices drawn with `seed`, none of them in `taken`.
-fn sample(count: usize, seed: u64, taken: &[usize], captions: usize) -> Vec<usize> {
+pub fn sample(count: usize, seed: u64, taken: &[usize], captions: usize) -> Vec<usize> {
     let mut rng = Rng::new(seed);
     let mut picked: Vec<usize> = Vec::new();
     while picked.len() < captions.min(count - taken.len()) {
@@ -82,7 +82,13 @@ fn labels(text: &str) -> BTreeMap<String, Expect> {
 /// The share of the captions' clauses the planner maps right, checked
 /// against the labels in `label_file`; fails on a clause without a label or a
 /// label no clause uses.
-fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file: &str) -> f64 {
+pub fn clause_rate(
+    index: ActionIndex,
+    all: &[String],
+    captions: &[usize],
+    label_text: &str,
+    label_file: &str,
+) -> f64 {
     let set = ActionSet::builtin();
     let labels = labels(label_text);
     for expect in labels.values() {
@@ -95,7 +101,7 @@ fn clause_rate(all: &[String], captions: &[usize], label_text: &str, label_file:
             }
         }
     }
-    let planner = OfflinePlanner::new(ActionIndex::from_action_set(set));
+    let planner = OfflinePlanner::new(index);
     let mut unlabelled = Vec::new();
     let mut misses = Vec::new();
     let mut total = 0;
@@ -159,6 +165,7 @@ fn the_offline_planner_maps_kit_ml_clauses_to_the_right_action() {
     let Some(all) = annotations() else { return };
     let tuned = sample(all.len(), TUNED_SEED, &[], CAPTIONS);
     let rate = clause_rate(
+        ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &tuned,
         include_str!("../data/kitml_clauses.tsv"),
@@ -178,6 +185,7 @@ fn the_offline_planner_generalises_to_held_out_kit_ml_captions() {
     let tuned = sample(all.len(), TUNED_SEED, &[], CAPTIONS);
     let held_out = sample(all.len(), HELD_OUT_SEED, &tuned, CAPTIONS);
     let rate = clause_rate(
+        ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &held_out,
         include_str!("../data/kitml_clauses_heldout.tsv"),
@@ -199,6 +207,7 @@ fn the_offline_planner_maps_a_third_kit_ml_sample() {
     taken.extend(tuned);
     let third = sample(all.len(), THIRD_SEED, &taken, THIRD_CAPTIONS);
     let rate = clause_rate(
+        ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &third,
         include_str!("data/kitml_clauses_third.tsv"),

@@ -4,6 +4,7 @@ mod common;
 
 mod cli;
 mod kitml;
+mod minilm_kitml;
 mod plan_cli;
 mod plan_engine;
 mod plan_state;

@@ -5,6 +5,7 @@ mod common;
 mod bandai;
 mod check;
 mod library;
+mod minilm_reference;
 mod onnx_decoder;
 mod onnx_image;
 mod onnx_models_fetch;
