@@ -21,6 +21,8 @@ struct Cli {
 enum Command {
     /// Generate a motion from text, headless.
     Generate(cli::generate::Args),
+    /// Convert a clip between formats: BVH, NPZ, AMASS, HumanML3D in; BVH, NPZ, glTF out.
+    Convert(cli::convert::Args),
     /// Score the loop on a file of prompts.
     Eval(cli::eval::Args),
     /// Generate many prompts at once against one LLM server.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => cli::tui::run(&cli.global, cli.tui),
         Some(Command::Generate(a)) => cli::generate::run(&cli.global, a),
+        Some(Command::Convert(a)) => cli::convert::run(&cli.global, a),
         Some(Command::Eval(a)) => cli::eval::run(&cli.global, a),
         Some(Command::Batch(a)) => cli::batch::run(&cli.global, a),
         Some(Command::Sessions(a)) => cli::sessions::run(&cli.global, a),

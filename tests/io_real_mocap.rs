@@ -117,7 +117,15 @@ fn every_real_clip_reads_back_from_its_export_within_a_tenth_of_a_millimetre() {
         let m = read_bvh(&path, &BvhReadOptions::default()).unwrap();
         for units in [LengthUnit::M, LengthUnit::Cm] {
             let target = out.path().join(&name);
-            write_bvh(&target, &m, &BvhWriteOptions { units }).unwrap();
+            write_bvh(
+                &target,
+                &m,
+                &BvhWriteOptions {
+                    units,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
             let back = read_bvh(&target, &BvhReadOptions::default()).unwrap();
             assert_eq!(back.len(), m.len(), "{name}");
             assert_eq!(back.fps, m.fps, "{name}");

@@ -5,6 +5,8 @@ use super::backend::BackendArgs;
 use anyhow::{Context, bail};
 use icmpg::config::Config;
 use icmpg::io::ExportSettings;
+pub use icmpg::io::export::Format;
+use icmpg::io::rig::{RestPose, Rig};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::{Outcome, run_to_end};
 use icmpg::mpg::{Event, MpgSettings, Parts, session};
@@ -21,9 +23,11 @@ pub struct Args {
     #[arg(required_unless_present = "resume")]
     pub text: Option<String>,
     /// Where to write the motion; the extension picks the format (.bvh, .npz,
-    /// .json). Repeat for several files.
+    /// .glb, .gltf, .json). Repeat for several files.
     #[arg(long, short, value_name = "FILE")]
     pub out: Vec<PathBuf>,
+    #[command(flatten)]
+    pub export: ExportArgs,
     /// Seed of every sampled choice (the same seed gives the same motion).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -87,29 +91,50 @@ impl LoopArgs {
     }
 }
 
-/// The export formats, by file extension.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Format {
-    Bvh,
-    Npz,
-    Json,
+/// How files are written, as flags; unset ones keep the `[export]` settings.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ExportArgs {
+    /// Frame rate of the files written (24, 25, 30, 50, 60, 120, ...), resampled with slerp.
+    #[arg(long, value_name = "N", value_parser = parse_fps)]
+    pub fps: Option<f32>,
+    /// Remove the root's travel over the floor, keeping its height (root motion off).
+    #[arg(long)]
+    pub in_place: bool,
+    /// Joint names of BVH and glTF files: smpl, mixamo (mixamorig:Hips, ...) or ue5 (pelvis, thigh_l, ...).
+    #[arg(long, value_name = "RIG")]
+    pub rig: Option<Rig>,
+    /// Rest pose of BVH and glTF files: smpl or t-pose.
+    #[arg(long, value_name = "POSE")]
+    pub rest: Option<RestPose>,
+    /// Leave the mannequin mesh out of glTF files (skeleton and animation only).
+    #[arg(long)]
+    pub no_mesh: bool,
 }
 
-impl Format {
-    pub fn of(path: &Path) -> anyhow::Result<Format> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("bvh") => Ok(Format::Bvh),
-            Some("npz") => Ok(Format::Npz),
-            Some("json") => Ok(Format::Json),
-            _ => bail!(
-                "{}: unknown output format; name the file .bvh (Blender, Maya, Unity), .npz (numpy) or .json (the report)",
-                path.display()
-            ),
+fn parse_fps(text: &str) -> Result<f32, String> {
+    let fps: f32 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of frames per second"))?;
+    icmpg::io::export::check_fps(fps).map_err(|e| e.to_string())
+}
+
+impl ExportArgs {
+    /// `settings` with these flags applied.
+    pub fn apply(&self, settings: &ExportSettings) -> ExportSettings {
+        let mut out = settings.clone();
+        if let Some(fps) = self.fps {
+            out.fps = fps;
         }
+        out.in_place |= self.in_place;
+        if let Some(rig) = self.rig {
+            out.rig = rig;
+        }
+        if let Some(rest) = self.rest {
+            out.rest = rest;
+        }
+        out.mesh &= !self.no_mesh;
+        out
     }
 }
 
@@ -183,32 +208,18 @@ pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-/// Write `outcome` to `path` in the format its extension names.
+/// Write `outcome` to `path` in the format its extension names; a `.json`
+/// file holds the report.
 pub fn write_output(path: &Path, outcome: &Outcome, export: &ExportSettings) -> anyhow::Result<()> {
-    let motion = if (outcome.motion.fps - export.fps).abs() > f32::EPSILON {
-        outcome.motion.resample(export.fps)
-    } else {
-        outcome.motion.clone()
+    let extras = icmpg::io::npz::NpzExtras {
+        text: Some(outcome.session.prompt.clone()),
+        tokens: Some(outcome.session.tokens()),
     };
-    match Format::of(path)? {
-        Format::Bvh => {
-            let opts = icmpg::io::bvh::BvhWriteOptions {
-                units: export.bvh_units,
-            };
-            icmpg::io::bvh::write_bvh(path, &motion, &opts)?;
-        }
-        Format::Npz => {
-            let extras = icmpg::io::npz::NpzExtras {
-                text: Some(outcome.session.prompt.clone()),
-                tokens: Some(outcome.session.tokens()),
-            };
-            icmpg::io::npz::write_npz(path, &motion, &extras)?;
-        }
-        Format::Json => {
-            let json = serde_json::to_vec_pretty(&Report::new(outcome))?;
-            icmpg::io::atomic::write_atomic(path, &json)?;
-        }
-    }
+    let report = match Format::of(path)? {
+        Format::Json => Some(serde_json::to_value(Report::new(outcome))?),
+        _ => None,
+    };
+    icmpg::io::export::export(path, &outcome.motion, &extras, report.as_ref(), export)?;
     Ok(())
 }
 
@@ -241,7 +252,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     for path in &args.out {
         Format::of(path)?;
     }
-    let config = load_config(global, &args.backend)?;
+    let mut config = load_config(global, &args.backend)?;
+    config.export = args.export.apply(&config.export);
     // Check what the person typed before the parts are built (that takes a while).
     let fresh = match &args.resume {
         Some(_) => None,

@@ -4,6 +4,7 @@ pub mod backend;
 pub mod batch;
 pub mod bench;
 pub mod config;
+pub mod convert;
 pub mod doctor;
 pub mod eval;
 pub mod export_sft;

@@ -1,10 +1,15 @@
-//! Files in and out: BVH, NPZ/NPY, and atomic writes.
+//! Files in and out: BVH, NPZ/NPY and glTF, the one export path, and atomic writes.
 
 pub mod atomic;
 pub mod bvh;
+pub mod export;
+pub mod gltf;
 pub mod npz;
 pub mod paths;
 pub mod retarget;
+pub mod rig;
+
+pub use export::ExportSettings;
 
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -26,25 +31,6 @@ impl LengthUnit {
         match self {
             LengthUnit::M => 1.0,
             LengthUnit::Cm => 100.0,
-        }
-    }
-}
-
-/// Export options (the `[export]` table of the settings file).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ExportSettings {
-    /// Length unit of exported BVH files: "m" or "cm".
-    pub bvh_units: LengthUnit,
-    /// Frame rate of exports (the tool works at 30 fps; exports are resampled).
-    pub fps: f32,
-}
-
-impl Default for ExportSettings {
-    fn default() -> Self {
-        ExportSettings {
-            bvh_units: LengthUnit::M,
-            fps: crate::motion::TOOL_FPS,
         }
     }
 }

@@ -265,6 +265,13 @@ fn frame_rate(path: &Path, rate: Option<Array>) -> Result<f32, IoError> {
     }
 }
 
+/// Whether an NPZ file is one of the tool's exports (it holds `joints`
+/// beside the SMPL parameters) rather than an AMASS clip.
+pub fn is_tool_export(path: &Path) -> Result<bool, IoError> {
+    let mut zip = Archive::open(path)?;
+    Ok(zip.zip.by_name("joints").is_ok_and(|f| f.is_some()))
+}
+
 /// Reads one of the tool's own NPZ exports (or any Y-up file with `poses`,
 /// `trans` as the pelvis position, and `mocap_framerate`).
 pub fn read_npz(path: &Path) -> Result<Motion, IoError> {

@@ -9,10 +9,64 @@
 //! clip, untwisted relative to its parent.
 
 use super::LengthUnit;
-use super::bvh::{BvhClip, BvhReadOptions};
+use super::bvh::clip::{BvhClip, BvhError};
+use super::bvh::parse::parse_clip;
 use crate::motion::skeleton::{NAMES, PARENTS};
 use crate::motion::{FOOT_JOINTS, JOINTS, Motion, Pose, Skeleton, joint};
 use glam::{Quat, Vec3};
+
+/// How to read a BVH file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BvhReadOptions {
+    /// The file's length unit; `None` detects it from the skeleton's height.
+    pub units: Option<LengthUnit>,
+    /// Drop a leading T-pose frame (iClone and some Mixamo exports start with one).
+    pub drop_tpose_frame: bool,
+}
+
+impl Default for BvhReadOptions {
+    fn default() -> Self {
+        BvhReadOptions {
+            units: None,
+            drop_tpose_frame: true,
+        }
+    }
+}
+
+/// A BVH file that did not become a motion on the tool's skeleton.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error(transparent)]
+    Bvh(#[from] BvhError),
+    #[error("{file}: {source}")]
+    Retarget { file: String, source: RetargetError },
+}
+
+/// Reads a BVH file and retargets it onto SMPL-22, at the file's own frame rate.
+pub fn read_bvh(path: &std::path::Path, opts: &BvhReadOptions) -> Result<Motion, ReadError> {
+    let text = std::fs::read(path).map_err(|source| BvhError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    parse_bvh(
+        &String::from_utf8_lossy(&text),
+        &path.display().to_string(),
+        opts,
+    )
+}
+
+/// Parses BVH text (`source_name` names it in errors) and retargets it onto SMPL-22.
+pub fn parse_bvh(
+    text: &str,
+    source_name: &str,
+    opts: &BvhReadOptions,
+) -> Result<Motion, ReadError> {
+    let clip = parse_clip(text, source_name)?;
+    to_smpl22(&clip, opts).map_err(|source| ReadError::Retarget {
+        file: source_name.to_string(),
+        source,
+    })
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum RetargetError {
@@ -62,7 +116,14 @@ const NAME_PATTERNS: [&[&str]; JOINTS] = [
     &["spine1", "chest", "spine01", "spine02"],
     &["{L}foot", "{L}ankle", "foot{l}", "{l}foot", "{l}ankle"],
     &[],
-    &["spine2", "chest2", "spine02", "upperchest", "spine3"],
+    &[
+        "spine2",
+        "chest2",
+        "spine02",
+        "upperchest",
+        "spine3",
+        "spine03",
+    ],
     &[
         "{L}toebase",
         "{L}toe",
@@ -72,10 +133,11 @@ const NAME_PATTERNS: [&[&str]; JOINTS] = [
         "{l}toebase",
         "{l}toe0",
         "{l}toe",
+        "ball{l}",
         "{l}foot",
     ],
     &[],
-    &["neck", "neck1", "necktwist01", "lowerneck"],
+    &["neck", "neck1", "neck01", "necktwist01", "lowerneck"],
     &[
         "{L}collar",
         "{L}clavicle",
@@ -587,7 +649,8 @@ impl Aligner<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::bvh::BvhJoint;
+    use crate::io::bvh::clip::BvhJoint;
+    use crate::io::bvh::write::{BvhWriteOptions, to_bvh_string};
 
     fn rig(names: &[&str]) -> BvhClip {
         BvhClip {
@@ -703,5 +766,164 @@ mod tests {
         assert_eq!(normalise("Bip01 R Toe0"), "rtoe0");
         assert_eq!(normalise("Bip01"), "bip01");
         assert_eq!(normalise("UpperLeg_L"), "upperlegl");
+    }
+
+    #[test]
+    fn an_unknown_rig_lists_what_it_could_not_map() {
+        let tiny = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n JOINT Chest\n {\n  OFFSET 0 10 0\n  CHANNELS 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0 0\n";
+        let err = parse_bvh(tiny, "tiny.bvh", &BvhReadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("tiny.bvh: unknown rig"), "{err}");
+        assert!(err.contains("l_knee") && err.contains("r_wrist"), "{err}");
+        assert!(err.contains("Hips, Chest"), "{err}");
+    }
+
+    /// A motion with a T-pose first frame, then arms down and a knee bent.
+    fn bind_then_pose(frames: usize) -> Motion {
+        let mut m = Motion::standing(frames);
+        for f in 1..frames {
+            let t = f as f32 / frames as f32;
+            let pose = &mut m.rotations[f];
+            pose[0] = Quat::from_rotation_y(0.3 + t);
+            pose[joint::L_SHOULDER] = Quat::from_rotation_z(-1.2);
+            pose[joint::R_SHOULDER] = Quat::from_rotation_z(1.1);
+            pose[joint::L_ELBOW] = Quat::from_rotation_y(0.4 * t);
+            pose[joint::R_KNEE] = Quat::from_rotation_x(0.9 * t);
+            pose[joint::SPINE2] = Quat::from_rotation_x(0.2);
+            m.root[f].z += t;
+        }
+        m
+    }
+
+    /// The tool's own export under Mixamo's joint names, in centimetres.
+    fn as_mixamo(m: &Motion) -> String {
+        let names = [
+            ("pelvis", "Hips"),
+            ("l_hip", "LeftUpLeg"),
+            ("r_hip", "RightUpLeg"),
+            ("spine1", "Spine"),
+            ("l_knee", "LeftLeg"),
+            ("r_knee", "RightLeg"),
+            ("spine2", "Spine1"),
+            ("l_ankle", "LeftFoot"),
+            ("r_ankle", "RightFoot"),
+            ("spine3", "Spine2"),
+            ("l_foot", "LeftToeBase"),
+            ("r_foot", "RightToeBase"),
+            ("neck", "Neck"),
+            ("l_collar", "LeftShoulder"),
+            ("r_collar", "RightShoulder"),
+            ("head", "Head"),
+            ("l_shoulder", "LeftArm"),
+            ("r_shoulder", "RightArm"),
+            ("l_elbow", "LeftForeArm"),
+            ("r_elbow", "RightForeArm"),
+            ("l_wrist", "LeftHand"),
+            ("r_wrist", "RightHand"),
+        ];
+        let text = to_bvh_string(
+            m,
+            &BvhWriteOptions {
+                units: LengthUnit::Cm,
+                ..BvhWriteOptions::default()
+            },
+        );
+        text.lines()
+            .map(|line| {
+                let mut words: Vec<&str> = line.split(' ').collect();
+                if let [first, name] = words.as_mut_slice()
+                    && (first.ends_with("JOINT") || *first == "ROOT")
+                    && let Some((_, to)) = names.iter().find(|(from, _)| from == name)
+                {
+                    return format!("{first} mixamorig:{to}");
+                }
+                line.to_string()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    #[test]
+    fn a_renamed_rig_retargets_onto_the_same_joint_positions_and_drops_its_bind_pose() {
+        let m = bind_then_pose(12);
+        let text = as_mixamo(&m);
+        assert!(text.contains("JOINT mixamorig:LeftForeArm"));
+        let back = parse_bvh(&text, "mixamo.bvh", &BvhReadOptions::default()).unwrap();
+        assert_eq!(back.len(), 11, "the T-pose frame is dropped");
+        let want = m.slice(1..12).joints();
+        let got = back.joints();
+        // The floor is set from the feet; compare shapes about the pelvis.
+        for (f, (a, b)) in want.iter().zip(&got).enumerate() {
+            for j in 0..JOINTS {
+                let gap = ((a[j] - a[0]) - (b[j] - b[0])).length();
+                assert!(gap < 1e-3, "frame {f} joint {j}: {gap} m");
+            }
+        }
+        let kept = parse_bvh(
+            &text,
+            "mixamo.bvh",
+            &BvhReadOptions {
+                drop_tpose_frame: false,
+                ..BvhReadOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(kept.len(), 12);
+    }
+
+    #[test]
+    fn a_z_up_file_is_stood_up() {
+        let m = bind_then_pose(8);
+        let mut z_up = m.clone();
+        let turn = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        for (root, pose) in z_up.root.iter_mut().zip(z_up.rotations.iter_mut()) {
+            *root = turn * *root;
+            pose[0] = turn * pose[0];
+        }
+        assert!(
+            z_up.frame_joints(3)[joint::HEAD].z > 0.5,
+            "the head is up along +Z"
+        );
+        let back = parse_bvh(&as_mixamo(&z_up), "z.bvh", &BvhReadOptions::default()).unwrap();
+        let (want, got) = (m.slice(1..8).joints(), back.joints());
+        for (a, b) in want.iter().zip(&got) {
+            for j in 0..JOINTS {
+                assert!(((a[j] - a[0]) - (b[j] - b[0])).length() < 1e-3, "joint {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_tool_s_own_export_reads_back_rotation_for_rotation() {
+        let m = bind_then_pose(6);
+        for units in [LengthUnit::M, LengthUnit::Cm] {
+            let text = to_bvh_string(
+                &m,
+                &BvhWriteOptions {
+                    units,
+                    ..BvhWriteOptions::default()
+                },
+            );
+            assert_eq!(text.matches("JOINT").count(), 21);
+            assert_eq!(text.matches("End Site").count(), 5);
+            let back = parse_bvh(&text, "own.bvh", &BvhReadOptions::default()).unwrap();
+            assert_eq!(
+                back.len(),
+                m.len(),
+                "nothing dropped from the tool's own files"
+            );
+            for (a, b) in m
+                .rotations
+                .iter()
+                .flatten()
+                .zip(back.rotations.iter().flatten())
+            {
+                assert!(a.dot(*b).abs() > 1.0 - 1e-6, "{a} vs {b}");
+            }
+            for (a, b) in m.root.iter().zip(&back.root) {
+                assert!((*a - *b).length() < 1e-5);
+            }
+        }
     }
 }

@@ -165,33 +165,8 @@ pub struct SessionEntry {
     pub finished: bool,
 }
 
-/// The export formats the dialog offers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ExportFormat {
-    Bvh,
-    Npz,
-    Json,
-}
-
-impl ExportFormat {
-    pub const ALL: [ExportFormat; 3] = [ExportFormat::Bvh, ExportFormat::Npz, ExportFormat::Json];
-
-    pub fn extension(self) -> &'static str {
-        match self {
-            ExportFormat::Bvh => "bvh",
-            ExportFormat::Npz => "npz",
-            ExportFormat::Json => "json",
-        }
-    }
-
-    pub fn label(self) -> &'static str {
-        match self {
-            ExportFormat::Bvh => "BVH (Blender, Maya, MotionBuilder)",
-            ExportFormat::Npz => "NPZ (numpy, training pipelines)",
-            ExportFormat::Json => "JSON (the session: prompt, plan, tokens, settings)",
-        }
-    }
-}
+/// The export formats the dialog offers: the export path's own.
+pub use crate::io::export::Format as ExportFormat;
 
 /// What the event loop does on the UI's behalf.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,7 +4,6 @@
 //! the screen.
 
 use crate::config::Config;
-use crate::io::bvh::{BvhWriteOptions, write_bvh};
 use crate::motion::{Motion, TOOL_FPS};
 use crate::mpg::{Command, Engine, EngineHandle, Event, Parts, Session};
 use crate::tokens::Token;
@@ -521,38 +520,19 @@ fn write_export(
     export: &crate::io::ExportSettings,
 ) -> Result<(), String> {
     let tokens = session.tokens();
-    if tokens.is_empty() && format != ExportFormat::Json {
+    if tokens.is_empty() && format.holds_motion() {
         return Err("nothing generated yet to export".to_string());
     }
-    let motion = || -> Motion {
-        let motion = parts.decode(&tokens);
-        if (export.fps - TOOL_FPS).abs() > 1e-3 {
-            motion.resample(export.fps)
-        } else {
-            motion
-        }
+    let motion = if format.holds_motion() {
+        parts.decode(&tokens)
+    } else {
+        Motion::still(0, TOOL_FPS, Default::default())
     };
-    match format {
-        ExportFormat::Bvh => write_bvh(
-            path,
-            &motion(),
-            &BvhWriteOptions {
-                units: export.bvh_units,
-            },
-        )
-        .map_err(|e| e.to_string()),
-        ExportFormat::Npz => crate::io::npz::write_npz(
-            path,
-            &motion(),
-            &crate::io::npz::NpzExtras {
-                text: Some(session.prompt.clone()),
-                tokens: Some(tokens),
-            },
-        )
-        .map_err(|e| e.to_string()),
-        ExportFormat::Json => {
-            let json = serde_json::to_vec_pretty(session).map_err(|e| e.to_string())?;
-            crate::io::atomic::write_atomic(path, &json).map_err(|e| e.to_string())
-        }
-    }
+    let record = serde_json::to_value(session).map_err(|e| e.to_string())?;
+    let extras = crate::io::npz::NpzExtras {
+        text: Some(session.prompt.clone()),
+        tokens: Some(tokens),
+    };
+    crate::io::export::export(path, &motion, &extras, Some(&record), export)
+        .map_err(|e| e.to_string())
 }

@@ -1,21 +1,23 @@
 """Import an icmpg BVH export into Blender and compare it with the NPZ export.
 
 Run by hand (not in CI):
-    blender -b --python tests/blender/check_bvh_import.py -- clip.bvh clip.npz [scale]
+    blender -b --python tests/blender/check_bvh_import.py -- clip.bvh clip.npz [scale] [rig]
 
-`scale` is Blender's import scale: 1 for a metres export, 0.01 for `cm`.
+`scale` is Blender's import scale: 1 for a metres export, 0.01 for `cm`;
+`rig` (smpl, mixamo, ue5) names the bones, smpl by default.
 
 Checks: 22 bones, the frame count, and every joint position on every frame
 against `joints` in the NPZ (Blender's importer turns Y-up into Z-up:
 (x, y, z) in the file is (x, -z, y) in Blender).
 """
-import ast
 import builtins
-import struct
+import os
 import sys
-import zipfile
 
 import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from npz_read import RIGS, load_npy_f32  # noqa: E402
 
 # Blender 3.4's BVH importer opens files with mode 'rU', which Python 3.11 removed.
 _open = builtins.open
@@ -27,30 +29,10 @@ def _open_without_u(file, mode="r", *args, **kwargs):
 
 builtins.open = _open_without_u
 
-
-
-def load_npy_f32(npz_path, name):
-    """One float32 array from an .npz, read without numpy (Blender lacks it)."""
-    with zipfile.ZipFile(npz_path) as z:
-        raw = z.read(name + ".npy")
-    assert raw[:6] == b"\x93NUMPY", "not an .npy"
-    major = raw[6]
-    size_fmt, start = ("<H", 8) if major == 1 else ("<I", 8)
-    (header_len,) = struct.unpack_from(size_fmt, raw, start)
-    offset = start + struct.calcsize(size_fmt)
-    header = ast.literal_eval(raw[offset:offset + header_len].decode("latin1"))
-    assert header["descr"] == "<f4" and not header["fortran_order"], header
-    shape = header["shape"]
-    count = 1
-    for n in shape:
-        count *= n
-    data = struct.unpack_from("<%df" % count, raw, offset + header_len)
-    return shape, data
-
-
 args = sys.argv[sys.argv.index("--") + 1:]
 bvh_path, npz_path = args[:2]
 scale = float(args[2]) if len(args) > 2 else 1.0
+rig = args[3] if len(args) > 3 else "smpl"
 shape, flat = load_npy_f32(npz_path, "joints")
 frames = shape[0]
 
@@ -72,9 +54,7 @@ arm = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
 scene = bpy.context.scene
 bones = arm.pose.bones
 names = [b.name for b in arm.data.bones]
-order = ["pelvis", "l_hip", "r_hip", "spine1", "l_knee", "r_knee", "spine2", "l_ankle",
-         "r_ankle", "spine3", "l_foot", "r_foot", "neck", "l_collar", "r_collar", "head",
-         "l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist"]
+order = RIGS[rig]
 # The importer never shortens the scene, so count the action's keyed frames.
 first, last = arm.animation_data.action.frame_range
 blender_frames = int(round(last - first)) + 1

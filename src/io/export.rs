@@ -1,0 +1,284 @@
+//! The one export path: every file the tool writes from a motion (generate's
+//! `--out`, the UI's export dialog, `icmpg convert`) is written by [`export`]
+//! with the same options: format from the file's extension, frame rate,
+//! in-place, rig names, rest pose and the glTF mannequin. Which motion is
+//! passed in (kinematic, simulated) is the caller's choice.
+
+use super::bvh::{BvhWriteOptions, write_bvh};
+use super::gltf::{GltfOptions, to_glb, to_gltf};
+use super::npz::{NpzExtras, write_npz};
+use super::rig::{Armature, RestPose, Rig};
+use super::{IoError, LengthUnit, atomic::write_atomic};
+use crate::motion::Motion;
+use serde::{Deserialize, Deserializer, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The highest export frame rate: above it a clip is mostly repeated frames.
+pub const MAX_FPS: f32 = 1000.0;
+
+/// What a file's extension says to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Bvh,
+    Npz,
+    Glb,
+    Gltf,
+    /// The caller's record of how the motion was made (a report, a session).
+    Json,
+}
+
+const FORMATS_ALLOWED: &str = ".bvh (Blender, Maya, MotionBuilder), .npz (numpy, training pipelines), .glb or .gltf (Unity, Unreal, Godot, three.js) or .json (the record of the run)";
+
+impl Format {
+    pub const ALL: [Format; 5] = [
+        Format::Bvh,
+        Format::Npz,
+        Format::Glb,
+        Format::Gltf,
+        Format::Json,
+    ];
+
+    /// The format a file's extension names.
+    pub fn of(path: &Path) -> Result<Format, ExportError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        Format::ALL
+            .into_iter()
+            .find(|f| Some(f.extension()) == ext.as_deref())
+            .ok_or_else(|| ExportError::UnknownFormat {
+                path: path.to_path_buf(),
+            })
+    }
+
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Bvh => "bvh",
+            Format::Npz => "npz",
+            Format::Glb => "glb",
+            Format::Gltf => "gltf",
+            Format::Json => "json",
+        }
+    }
+
+    /// What the format is for, as a person choosing one reads it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Format::Bvh => "BVH (Blender, Maya, MotionBuilder)",
+            Format::Npz => "NPZ (numpy, training pipelines)",
+            Format::Glb => "glTF binary .glb (Unity, Unreal, Godot, three.js)",
+            Format::Gltf => "glTF text .gltf, buffer embedded",
+            Format::Json => "JSON (the record of the run)",
+        }
+    }
+
+    /// Whether the file holds the motion (rather than a record of the run).
+    pub fn holds_motion(self) -> bool {
+        self != Format::Json
+    }
+}
+
+/// An export that could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("{}: unknown file type; name the file {}", path.display(), FORMATS_ALLOWED)]
+    UnknownFormat { path: PathBuf },
+    #[error(
+        "frame rate {fps}: an export's frame rate is above 0 and at most {} fps (24, 25, 30, 50, 60 and 120 are common)",
+        MAX_FPS
+    )]
+    Fps { fps: f32 },
+    #[error("nothing to export: the motion has no frames")]
+    Empty,
+    #[error("{}: there is no record to write as JSON here; name the file .bvh, .npz, .glb or .gltf", path.display())]
+    NoRecord { path: PathBuf },
+    #[error(transparent)]
+    Io(#[from] IoError),
+}
+
+/// Checks an export frame rate.
+pub fn check_fps(fps: f32) -> Result<f32, ExportError> {
+    if fps.is_finite() && fps > 0.0 && fps <= MAX_FPS {
+        Ok(fps)
+    } else {
+        Err(ExportError::Fps { fps })
+    }
+}
+
+fn fps_in_range<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    let fps = f32::deserialize(d)?;
+    check_fps(fps).map_err(serde::de::Error::custom)
+}
+
+/// Export options (the `[export]` table of the settings file; flags override it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExportSettings {
+    /// Length unit of exported BVH files: "m" or "cm".
+    pub bvh_units: LengthUnit,
+    /// Frame rate of exports (the tool works at 30 fps; exports are resampled,
+    /// rotations by slerp).
+    #[serde(deserialize_with = "fps_in_range")]
+    pub fps: f32,
+    /// Remove the root's travel over the floor (x, z), keeping its height, for
+    /// game engines that drive the travel themselves.
+    pub in_place: bool,
+    /// Joint names of BVH and glTF exports: "smpl", "mixamo" or "ue5".
+    pub rig: Rig,
+    /// Rest pose of BVH and glTF exports: "smpl" or "t-pose".
+    pub rest: RestPose,
+    /// Put the box-per-bone mannequin mesh into glTF exports.
+    pub mesh: bool,
+}
+
+impl Default for ExportSettings {
+    fn default() -> Self {
+        ExportSettings {
+            bvh_units: LengthUnit::M,
+            fps: crate::motion::TOOL_FPS,
+            in_place: false,
+            rig: Rig::Smpl,
+            rest: RestPose::Smpl,
+            mesh: true,
+        }
+    }
+}
+
+/// The motion as it is written: at the export frame rate, and without its
+/// travel over the floor when in place.
+pub fn prepare(motion: &Motion, opts: &ExportSettings) -> Result<Motion, ExportError> {
+    let fps = check_fps(opts.fps)?;
+    if motion.is_empty() {
+        return Err(ExportError::Empty);
+    }
+    let mut out = if (motion.fps - fps).abs() > 1e-3 {
+        motion.resample(fps)
+    } else {
+        motion.clone()
+    };
+    if opts.in_place {
+        let start = out.root[0];
+        for r in &mut out.root {
+            r.x = start.x;
+            r.z = start.z;
+        }
+    }
+    Ok(out)
+}
+
+/// Writes `motion` to `path` (atomically) in the format its extension names.
+/// `extras` go into NPZ files; `record` is what a `.json` file holds.
+pub fn export(
+    path: &Path,
+    motion: &Motion,
+    extras: &NpzExtras,
+    record: Option<&serde_json::Value>,
+    opts: &ExportSettings,
+) -> Result<(), ExportError> {
+    let format = Format::of(path)?;
+    if format == Format::Json {
+        let record = record.ok_or_else(|| ExportError::NoRecord {
+            path: path.to_path_buf(),
+        })?;
+        // A JSON value always serialises.
+        let bytes = serde_json::to_vec_pretty(record).unwrap_or_default();
+        return Ok(write_atomic(path, &bytes)?);
+    }
+    let motion = prepare(motion, opts)?;
+    let gltf = GltfOptions { mesh: opts.mesh };
+    match format {
+        Format::Bvh => write_bvh(
+            path,
+            &motion,
+            &BvhWriteOptions {
+                units: opts.bvh_units,
+                rig: opts.rig,
+                rest: opts.rest,
+            },
+        )?,
+        Format::Npz => write_npz(path, &motion, extras)?,
+        Format::Glb => write_atomic(
+            path,
+            &to_glb(&motion, &Armature::new(opts.rig, opts.rest), gltf),
+        )?,
+        Format::Gltf => write_atomic(
+            path,
+            &to_gltf(&motion, &Armature::new(opts.rig, opts.rest), gltf),
+        )?,
+        Format::Json => {}
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn walk(frames: usize) -> Motion {
+        let mut m = Motion::standing(frames);
+        for (f, r) in m.root.iter_mut().enumerate() {
+            *r += Vec3::new(0.01 * f as f32, 0.02 * (f as f32).sin(), 0.04 * f as f32);
+        }
+        m
+    }
+
+    #[test]
+    fn sixty_fps_doubles_the_frames_and_in_place_keeps_the_root_on_its_spot() {
+        let m = walk(31);
+        let opts = ExportSettings {
+            fps: 60.0,
+            in_place: true,
+            ..ExportSettings::default()
+        };
+        let out = prepare(&m, &opts).unwrap();
+        assert_eq!(out.len(), 61);
+        assert_eq!(out.fps, 60.0);
+        for (f, r) in out.root.iter().enumerate() {
+            let floor = Vec3::new(r.x - m.root[0].x, 0.0, r.z - m.root[0].z);
+            assert!(floor.length() < 0.01, "frame {f}");
+        }
+        // The height is kept: frame 2 at 60 fps is frame 1 at 30.
+        assert!((out.root[2].y - m.root[1].y).abs() < 1e-6);
+        let travel = prepare(&m, &ExportSettings::default()).unwrap();
+        assert!((travel.root[30] - m.root[30]).length() < 1e-6);
+    }
+
+    #[test]
+    fn bad_names_and_rates_say_what_is_allowed() {
+        let err = Format::of(Path::new("clip.fbx")).unwrap_err().to_string();
+        assert!(
+            err.contains("clip.fbx") && err.contains(".glb or .gltf"),
+            "{err}"
+        );
+        for fps in [0.0, -5.0, 1000.5, f32::NAN] {
+            let err = check_fps(fps).unwrap_err().to_string();
+            assert!(err.contains("above 0 and at most 1000 fps"), "{err}");
+        }
+        assert_eq!(check_fps(1000.0).unwrap(), 1000.0);
+        let err = toml::from_str::<ExportSettings>("fps = 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("at most 1000"), "{err}");
+        let err = toml::from_str::<ExportSettings>("rig = \"maya\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("mixamo") && err.contains("ue5"), "{err}");
+    }
+
+    #[test]
+    fn json_needs_a_record() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.json");
+        let m = walk(3);
+        let opts = ExportSettings::default();
+        let err = export(&path, &m, &NpzExtras::default(), None, &opts).unwrap_err();
+        assert!(matches!(err, ExportError::NoRecord { .. }), "{err}");
+        let record = serde_json::json!({"prompt": "walk"});
+        export(&path, &m, &NpzExtras::default(), Some(&record), &opts).unwrap();
+        let back: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        assert_eq!(back, record);
+    }
+}
