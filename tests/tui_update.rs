@@ -296,7 +296,8 @@ fn x_opens_the_export_dialog_with_a_path_from_the_prompt() {
         effects,
         vec![Effect::Export {
             format: ExportFormat::Npz,
-            path: "/tmp/exports/he-walks-forward-then-jumps-then.npz".into()
+            path: "/tmp/exports/he-walks-forward-then-jumps-then.npz".into(),
+            options: icmpg::io::ExportSettings::default(),
         }]
     );
     update(

@@ -193,6 +193,7 @@ pub enum Effect {
     Export {
         format: ExportFormat,
         path: PathBuf,
+        options: crate::io::ExportSettings,
     },
     Save,
     ListSessions,

@@ -1,5 +1,7 @@
 //! The UI state: what the screen shows, folded from actions by `update`.
 
+use crate::io::ExportSettings;
+use crate::io::rig::Rig;
 use crate::motion::Motion;
 use crate::mpg::{Candidate, MpgSettings, SegmentState, SegmentStatus, Session, Summary};
 use crate::render::camera::Camera;
@@ -138,8 +140,81 @@ pub struct Preview {
 pub struct ExportDialog {
     pub format: ExportFormat,
     pub path: TextArea<'static>,
+    /// The file's options: frame rate, in-place and rig are chosen here, the
+    /// rest come from `[export]`.
+    pub options: ExportSettings,
+    /// The choice Up/Down changes; Tab moves to the next.
+    pub field: ExportField,
     /// Written, waiting for the result.
     pub writing: bool,
+}
+
+/// The choices of the export dialog.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportField {
+    Format,
+    Fps,
+    InPlace,
+    Rig,
+}
+
+/// The frame rates the dialog steps through.
+pub const EXPORT_RATES: [f32; 6] = [24.0, 25.0, 30.0, 50.0, 60.0, 120.0];
+
+impl ExportDialog {
+    pub fn new(path: &str, options: ExportSettings) -> ExportDialog {
+        ExportDialog {
+            format: ExportFormat::Bvh,
+            path: prompt_editor(path),
+            options,
+            field: ExportField::Format,
+            writing: false,
+        }
+    }
+
+    /// Tab: the next choice.
+    pub fn next_field(&mut self) {
+        self.field = match self.field {
+            ExportField::Format => ExportField::Fps,
+            ExportField::Fps => ExportField::InPlace,
+            ExportField::InPlace => ExportField::Rig,
+            ExportField::Rig => ExportField::Format,
+        };
+    }
+
+    /// Up (`forward` false) or Down on the current choice.
+    pub fn step(&mut self, forward: bool) {
+        fn cycle<T: Copy + PartialEq>(all: &[T], now: T, forward: bool) -> T {
+            let n = all.len();
+            let i = all.iter().position(|x| *x == now).unwrap_or(0);
+            all[if forward {
+                (i + 1) % n
+            } else {
+                (i + n - 1) % n
+            }]
+        }
+        match self.field {
+            ExportField::Format => {
+                let old = self.format;
+                self.format = cycle(&ExportFormat::ALL, old, forward);
+                let path = self.path.lines().join("");
+                if let Some(stem) = path.strip_suffix(&format!(".{}", old.extension())) {
+                    self.path = prompt_editor(&format!("{stem}.{}", self.format.extension()));
+                }
+            }
+            ExportField::Fps => {
+                let fps = self.options.fps;
+                self.options.fps = if forward {
+                    EXPORT_RATES.into_iter().find(|r| *r > fps + 1e-3)
+                } else {
+                    EXPORT_RATES.into_iter().rev().find(|r| *r < fps - 1e-3)
+                }
+                .unwrap_or(fps);
+            }
+            ExportField::InPlace => self.options.in_place = !self.options.in_place,
+            ExportField::Rig => self.options.rig = cycle(&Rig::ALL, self.options.rig, forward),
+        }
+    }
 }
 
 /// What covers the panels, taking the keys.
@@ -205,6 +280,8 @@ pub struct State {
     pub unsaved: bool,
     /// Where the export dialog proposes to write.
     pub export_dir: PathBuf,
+    /// What the export dialog starts from (`[export]`).
+    pub export: ExportSettings,
     pub quit: bool,
 }
 
@@ -244,6 +321,7 @@ impl State {
             message: None,
             unsaved: false,
             export_dir,
+            export: ExportSettings::default(),
             quit: false,
         }
     }
@@ -336,5 +414,32 @@ mod tests {
         );
         assert_eq!(slug("  ...  "), "motion");
         assert_eq!(slug("a b c d e f g h"), "a-b-c-d-e-f");
+    }
+}
+
+#[cfg(test)]
+mod export_dialog_tests {
+    use super::*;
+
+    #[test]
+    fn the_dialog_steps_rates_in_place_and_rigs_from_the_settings() {
+        let mut d = ExportDialog::new("/x/walk.bvh", ExportSettings::default());
+        d.step(true);
+        assert_eq!(d.format, ExportFormat::Npz);
+        assert_eq!(d.path.lines().join(""), "/x/walk.npz");
+        d.next_field();
+        d.step(true);
+        d.step(true);
+        assert_eq!(d.options.fps, 60.0, "30 -> 50 -> 60");
+        d.step(false);
+        assert_eq!(d.options.fps, 50.0);
+        d.next_field();
+        d.step(true);
+        assert!(d.options.in_place);
+        d.next_field();
+        d.step(true);
+        assert_eq!(d.options.rig, Rig::Mixamo);
+        d.next_field();
+        assert_eq!(d.field, ExportField::Format);
     }
 }

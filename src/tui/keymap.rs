@@ -263,6 +263,7 @@ pub fn translate(keymap: &Keymap, state: &State, key: KeyEvent) -> Option<Action
             match (moves, matches!(state.overlay, Overlay::Export(_))) {
                 (true, true) => Some(Action::Key(match key.code {
                     KeyCode::Up => KeyCommand::Up,
+                    KeyCode::Tab => KeyCommand::NextPanel,
                     _ => KeyCommand::Down,
                 })),
                 _ => Some(Action::Input(key.into())),

@@ -57,6 +57,7 @@ pub fn run(config: Config, options: RunOptions) -> Result<(), TuiError> {
     if let Some(prompt) = &options.prompt {
         state.prompt = crate::tui::app::prompt_editor(prompt);
     }
+    state.export = config.export.clone();
     // The state lives out here so that a panic in the loop still leaves it
     // to save.
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -130,7 +131,7 @@ struct Loop {
     /// The run waiting for the parts to load.
     pending_run: Option<PendingRun>,
     /// The export waiting for the parts (the codebook) to load.
-    pending_export: Option<(ExportFormat, PathBuf)>,
+    pending_export: Option<(ExportFormat, PathBuf, crate::io::ExportSettings)>,
     loading: bool,
     reports: mpsc::UnboundedSender<Report>,
     /// Chosen tokens the preview was last decoded from.
@@ -231,8 +232,8 @@ async fn event_loop(
                         if let Some(run) = lp.pending_run.take() {
                             start(&mut lp, state, run);
                         }
-                        if let Some((format, path)) = lp.pending_export.take() {
-                            perform(&mut lp, state, Effect::Export { format, path });
+                        if let Some((format, path, options)) = lp.pending_export.take() {
+                            perform(&mut lp, state, Effect::Export { format, path, options });
                         }
                         refresh_preview(&mut lp, state);
                     }
@@ -406,17 +407,20 @@ fn perform(lp: &mut Loop, state: &mut State, effect: Effect) {
                 })
             });
         }
-        Effect::Export { format, path } => {
+        Effect::Export {
+            format,
+            path,
+            options,
+        } => {
             let Some(parts) = lp.parts.clone() else {
                 // An opened session has tokens but no decoder yet.
-                lp.pending_export = Some((format, path));
+                lp.pending_export = Some((format, path, options));
                 load_parts(lp);
                 return;
             };
             let session = current_session(state);
-            let export = lp.config.export.clone();
             background(lp, move || {
-                write_export(&parts, &session, format, &path, &export)?;
+                write_export(&parts, &session, format, &path, &options)?;
                 Ok(Action::Exported { path })
             });
         }

@@ -153,22 +153,11 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
     match &mut state.overlay {
         Overlay::None => {}
         Overlay::Export(dialog) => {
-            let i = ExportFormat::ALL
-                .iter()
-                .position(|f| *f == dialog.format)
-                .unwrap_or(0);
-            let n = ExportFormat::ALL.len();
-            let next = match command {
-                KeyCommand::Up => ExportFormat::ALL[(i + n - 1) % n],
-                KeyCommand::Down | KeyCommand::NextPanel => ExportFormat::ALL[(i + 1) % n],
-                _ => return Vec::new(),
-            };
-            let old = dialog.format;
-            dialog.format = next;
-            let path = dialog.path.lines().join("");
-            let suffix = format!(".{}", old.extension());
-            if let Some(stem) = path.strip_suffix(&suffix) {
-                dialog.path = prompt_editor(&format!("{stem}.{}", next.extension()));
+            match command {
+                KeyCommand::NextPanel => dialog.next_field(),
+                KeyCommand::Up => dialog.step(false),
+                KeyCommand::Down => dialog.step(true),
+                _ => {}
             }
             return Vec::new();
         }
@@ -244,13 +233,11 @@ fn on_key(state: &mut State, command: KeyCommand) -> Vec<Effect> {
             if state.progress().0 == 0 {
                 nothing_yet(state, "export");
             } else {
-                let format = ExportFormat::Bvh;
-                let path = state.default_export_path(format).display().to_string();
-                state.overlay = Overlay::Export(ExportDialog {
-                    format,
-                    path: prompt_editor(&path),
-                    writing: false,
-                });
+                let path = state.default_export_path(ExportFormat::Bvh);
+                state.overlay = Overlay::Export(ExportDialog::new(
+                    &path.display().to_string(),
+                    state.export.clone(),
+                ));
             }
             Vec::new()
         }
@@ -506,11 +493,13 @@ fn on_confirm(state: &mut State) -> Vec<Effect> {
                 return Vec::new();
             }
             let format = dialog.format;
+            let options = dialog.options.clone();
             dialog.writing = true;
             state.overlay = Overlay::Export(dialog);
             vec![Effect::Export {
                 format,
                 path: path.into(),
+                options,
             }]
         }
         Overlay::Edit { segment, text } => {

@@ -4,7 +4,9 @@ Run by hand (not in CI), with the .glb and .npz written from the same motion:
     icmpg convert clip.bvh clip.npz && icmpg convert clip.npz clip.glb [--rig R]
     blender -b --python tests/blender/check_gltf_import.py -- clip.glb clip.npz [rig]
 
-`rig` (smpl, mixamo, ue5) names the bones; smpl by default.
+`rig` (smpl, mixamo, ue5) names the bones; smpl by default. Blender's glTF
+importer needs numpy in Blender's Python: `apt-get install python3-numpy`, or
+`PYTHONPATH=<site-packages with numpy> blender --python-use-system-env -b ...`.
 
 Checks: one armature of 22 bones, an action covering every frame, and every
 joint position at the first, middle and last frames against `joints` in the

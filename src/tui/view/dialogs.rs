@@ -2,7 +2,7 @@
 
 use super::{ViewContext, fit};
 use crate::tui::action::{ExportFormat, KeyCommand};
-use crate::tui::app::Overlay;
+use crate::tui::app::{ExportField, Overlay};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
 use ratatui::style::Style;
@@ -15,7 +15,17 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         Overlay::None => {}
         Overlay::Help => draw_help(ctx, frame, area),
         Overlay::Export(dialog) => {
-            let mut lines = vec![Line::raw("Format (↑/↓ chooses):")];
+            let focused = |field: ExportField| {
+                if field == dialog.field {
+                    Style::new().fg(ctx.theme.accent).bold()
+                } else {
+                    Style::new().fg(ctx.theme.text)
+                }
+            };
+            let mut lines = vec![Line::styled(
+                "Format (↑/↓ changes the choice, Tab moves to the next):",
+                focused(ExportField::Format),
+            )];
             for format in ExportFormat::ALL {
                 let on = format == dialog.format;
                 let style = if on {
@@ -28,6 +38,26 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
                     style,
                 ));
             }
+            let o = &dialog.options;
+            lines.push(Line::styled(
+                format!("Frame rate: {} fps", o.fps),
+                focused(ExportField::Fps),
+            ));
+            lines.push(Line::styled(
+                format!(
+                    "In place: {}",
+                    if o.in_place {
+                        "yes (root travel removed)"
+                    } else {
+                        "no (root travel kept)"
+                    }
+                ),
+                focused(ExportField::InPlace),
+            ));
+            lines.push(Line::styled(
+                format!("Rig: {}", o.rig.name()),
+                focused(ExportField::Rig),
+            ));
             lines.push(Line::raw(""));
             lines.push(Line::raw("Path (type to change):"));
             let footer = if dialog.writing {
