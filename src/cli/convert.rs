@@ -55,8 +55,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         );
     }
     let config = Config::load(global.config.as_deref())?;
-    let motion =
-        read_clip(&args.input).with_context(|| format!("reading {}", args.input.display()))?;
+    // Every reader's error names the file.
+    let motion = read_clip(&args.input)?;
     // A conversion keeps the clip's frames unless a rate is asked for.
     let mut settings = config.export.clone();
     settings.fps = motion.fps;
