@@ -82,7 +82,7 @@ impl Format {
 /// An export that could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
-    #[error("{}: unknown file type; name the file {}", path.display(), FORMATS_ALLOWED)]
+    #[error("{}: unknown output format; name the file {}", path.display(), FORMATS_ALLOWED)]
     UnknownFormat { path: PathBuf },
     #[error(
         "frame rate {fps}: an export's frame rate is above 0 and at most {} fps (24, 25, 30, 50, 60 and 120 are common)",
