@@ -6,6 +6,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod check;
 pub mod config;
+pub mod convert;
 pub mod doctor;
 pub mod eval;
 pub mod export_sft;

@@ -4,7 +4,6 @@
 //! the screen.
 
 use crate::config::Config;
-use crate::io::bvh::{BvhWriteOptions, write_bvh};
 use crate::motion::{Motion, TOOL_FPS};
 use crate::mpg::{Command, Engine, EngineHandle, Event, Parts, Session};
 use crate::tokens::Token;
@@ -58,6 +57,7 @@ pub fn run(config: Config, options: RunOptions) -> Result<(), TuiError> {
     if let Some(prompt) = &options.prompt {
         state.prompt = crate::tui::app::prompt_editor(prompt);
     }
+    state.export = config.export.clone();
     let outcome = runtime.block_on(event_loop(
         &mut screen,
         &mut state,
@@ -115,7 +115,7 @@ struct Loop {
     /// The run waiting for the parts to load.
     pending_run: Option<PendingRun>,
     /// The export waiting for the parts (the codebook) to load.
-    pending_export: Option<(ExportFormat, PathBuf)>,
+    pending_export: Option<(ExportFormat, PathBuf, crate::io::ExportSettings)>,
     loading: bool,
     reports: mpsc::UnboundedSender<Report>,
     /// Chosen tokens the preview was last decoded from.
@@ -204,8 +204,8 @@ async fn event_loop(
                         if let Some(run) = lp.pending_run.take() {
                             start(&mut lp, state, run);
                         }
-                        if let Some((format, path)) = lp.pending_export.take() {
-                            perform(&mut lp, state, Effect::Export { format, path });
+                        if let Some((format, path, options)) = lp.pending_export.take() {
+                            perform(&mut lp, state, Effect::Export { format, path, options });
                         }
                         refresh_preview(&mut lp, state);
                     }
@@ -382,17 +382,20 @@ fn perform(lp: &mut Loop, state: &mut State, effect: Effect) {
                 })
             });
         }
-        Effect::Export { format, path } => {
+        Effect::Export {
+            format,
+            path,
+            options,
+        } => {
             let Some(parts) = lp.parts.clone() else {
                 // An opened session has tokens but no decoder yet.
-                lp.pending_export = Some((format, path));
+                lp.pending_export = Some((format, path, options));
                 load_parts(lp);
                 return;
             };
             let session = current_session(state);
-            let export = lp.config.export.clone();
             background(lp, move || {
-                write_export(&parts, &session, format, &path, &export)
+                write_export(&parts, &session, format, &path, &options)
                     .map_err(EffectError::Export)?;
                 Ok(Action::Exported { path })
             });
@@ -501,38 +504,19 @@ fn write_export(
     export: &crate::io::ExportSettings,
 ) -> Result<(), String> {
     let tokens = session.tokens();
-    if tokens.is_empty() && format != ExportFormat::Json {
+    if tokens.is_empty() && format.holds_motion() {
         return Err("nothing generated yet to export".to_string());
     }
-    let motion = || -> Motion {
-        let motion = parts.decode(&tokens);
-        if (export.fps - TOOL_FPS).abs() > 1e-3 {
-            motion.resample(export.fps)
-        } else {
-            motion
-        }
+    let motion = if format.holds_motion() {
+        parts.decode(&tokens)
+    } else {
+        Motion::still(0, TOOL_FPS, Default::default())
     };
-    match format {
-        ExportFormat::Bvh => write_bvh(
-            path,
-            &motion(),
-            &BvhWriteOptions {
-                units: export.bvh_units,
-            },
-        )
-        .map_err(|e| e.to_string()),
-        ExportFormat::Npz => crate::io::npz::write_npz(
-            path,
-            &motion(),
-            &crate::io::npz::NpzExtras {
-                text: Some(session.prompt.clone()),
-                tokens: Some(tokens),
-            },
-        )
-        .map_err(|e| e.to_string()),
-        ExportFormat::Json => {
-            let json = serde_json::to_vec_pretty(session).map_err(|e| e.to_string())?;
-            crate::io::atomic::write_atomic(path, &json).map_err(|e| e.to_string())
-        }
-    }
+    let record = serde_json::to_value(session).map_err(|e| e.to_string())?;
+    let extras = crate::io::npz::NpzExtras {
+        text: Some(session.prompt.clone()),
+        tokens: Some(tokens),
+    };
+    crate::io::export::export(path, &motion, &extras, Some(&record), export)
+        .map_err(|e| e.to_string())
 }
