@@ -6,8 +6,8 @@ use icmpg::config::Config;
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::io::npz::{HUMANML3D_FPS, read_amass, read_humanml3d_joints, read_npz};
 use icmpg::library::import::fit_rotations;
+use icmpg::library::stats;
 use icmpg::motion::{Motion, TOOL_FPS};
-use icmpg::mpg::Parts;
 use icmpg::physics::{KinematicMetrics, Simulator, kinematic_metrics, skate_ratio};
 use icmpg::semantic::SemanticScorer;
 use serde::Serialize;
@@ -25,6 +25,8 @@ pub struct Args {
     /// Print one JSON array with a row per clip read.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub library: super::library_args::LibraryArgs,
 }
 
 /// What `check` found in one clip.
@@ -49,6 +51,9 @@ pub struct Row {
     pub r_sem: BTreeMap<String, f32>,
     /// The `--text` with the highest R_sem.
     pub best_text: Option<String>,
+    /// Kinematic statistics by family (gait, gesture, bow) as `library
+    /// calibrate` measures them, for every family the clip can be measured as.
+    pub stats: BTreeMap<&'static str, stats::Stats>,
 }
 
 /// Longest reference simulated in one rollout; a longer clip carries on
@@ -56,8 +61,9 @@ pub struct Row {
 const CHUNK_FRAMES: usize = 300;
 
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
-    let config = Config::load(global.config.as_deref())?;
-    let parts = Parts::from_config(&config)?;
+    let mut config = Config::load(global.config.as_deref())?;
+    args.library.apply(&mut config.library);
+    let parts = super::library_args::load_parts(&config)?;
     let mut rows = Vec::new();
     let mut failed = 0usize;
     for file in &args.files {
@@ -184,6 +190,7 @@ pub fn check_file(
         skate_ratio: skate_ratio(&joints, motion.fps),
         r_sem,
         best_text,
+        stats: stats::measure_all(&motion),
     })
 }
 

@@ -244,6 +244,9 @@ fn new_action<'a>(name: &str, label: &str, clips: impl Iterator<Item = &'a Clip>
         speed: [1.0, 1.0],
         amplitude: [1.0, 1.0],
         count: [1, 1],
+        start: Default::default(),
+        end: Default::default(),
+        idle: false,
     }
 }
 

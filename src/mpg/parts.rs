@@ -107,6 +107,7 @@ impl Parts {
         let clips = active.tagged.iter().map(|c| LabelledClip {
             text: &c.text,
             action: c.action.as_deref(),
+            side: crate::tokens::side_of(c),
             motion: &c.motion,
         });
         let demonstrations = Demonstrations::from_clips(clips, &codebook);
@@ -137,8 +138,11 @@ impl Parts {
             &config.llm,
             // The built-in encoder knows only the word lists' words: nothing to add.
             match config.text.encoder {
-                crate::text::EncoderKind::Builtin => ActionIndex::from_action_set_with(actions, lexicon)?,
-                _ => ActionIndex::from_action_set_with(actions, lexicon)?.with_encoder(aligner.encoder()),
+                crate::text::EncoderKind::Builtin => {
+                    ActionIndex::from_action_set_with(actions, lexicon)?
+                }
+                _ => ActionIndex::from_action_set_with(actions, lexicon)?
+                    .with_encoder(aligner.encoder()),
             },
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;

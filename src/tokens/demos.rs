@@ -100,7 +100,7 @@ impl Demonstrations {
 /// The side a built-in clip of a one-sided action works with: the side of
 /// the variation it was authored from (its name is the action's id and the
 /// variation's label).
-fn side_of(clip: &Clip) -> Option<Side> {
+pub fn side_of(clip: &Clip) -> Option<Side> {
     let def = ActionSet::builtin().get(clip.action.as_deref()?)?;
     if !def.sided {
         return None;

@@ -11,7 +11,7 @@ mod kmeans;
 pub(crate) mod test_motions;
 
 pub use codebook::{Codebook, DecodeState, join_and_inner_jumps, local_mpjpe};
-pub use demos::{Demonstration, Demonstrations, LabelledClip, teaches};
+pub use demos::{Demonstration, Demonstrations, LabelledClip, side_of, teaches};
 
 /// What can go wrong around the codebook.
 #[derive(Debug, thiserror::Error)]

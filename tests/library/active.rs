@@ -6,7 +6,7 @@ use icmpg::library::store::load_library_in;
 use icmpg::motion::{Motion, heading};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 fn icmpg(home: &Path, args: &[&str]) -> Output {

@@ -210,7 +210,7 @@ fn the_offline_planner_maps_a_third_kit_ml_sample() {
         ActionIndex::from_action_set(ActionSet::builtin()),
         &all,
         &third,
-        include_str!("data/kitml_clauses_third.tsv"),
+        include_str!("../data/kitml_clauses_third.tsv"),
         "tests/data/kitml_clauses_third.tsv",
     );
     assert!(

@@ -2,7 +2,7 @@
 //! lexicon, run as the binary with a private ICMPG_HOME.
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn icmpg(home: &Path, args: &[&str]) -> Output {
     crate::common::icmpg(home, args)
@@ -53,7 +53,7 @@ fn a_lexicon_in_the_config_dir_is_read_and_its_errors_name_key_and_line() {
     let home = tempfile::tempdir().unwrap();
     let config = home.path().join("config");
     std::fs::create_dir_all(&config).unwrap();
-    let builtin = include_str!("../assets/lexicon.toml");
+    let builtin = include_str!("../../assets/lexicon.toml");
     let broken = builtin.replacen("cartwheel = \"spin\"", "cartwheel = \"fly\"", 1);
     std::fs::write(config.join("lexicon.toml"), &broken).unwrap();
     let out = icmpg(home.path(), &["generate", "do a cartwheel", "--json"]);

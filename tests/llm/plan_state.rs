@@ -2,13 +2,13 @@
 //! planner on the built-in action set, and a model's plan over a loopback
 //! server checked and repaired by the same rules.
 
+use crate::common::llm_server::{Answer, Server, completion};
 use icmpg::library::actions::ActionSet;
 use icmpg::llm::client::ChatClient;
 use icmpg::llm::offline::{ActionIndex, OfflinePlanner};
 use icmpg::llm::prompt::Templates;
 use icmpg::llm::remote::OpenAiPlanner;
 use icmpg::llm::{BackendKind, LlmError, LlmSettings, Plan, Planner, Posture, PropKind, Side};
-use crate::common::llm_server::{Answer, Server, completion};
 use std::sync::Arc;
 
 fn offline() -> OfflinePlanner {

@@ -125,7 +125,9 @@ fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>
 
 #[test]
 fn every_grounded_real_clip_tracks_without_falling() {
-    let Some(dir) = crate::common::mocap("bvh") else { return };
+    let Some(dir) = crate::common::mocap("bvh") else {
+        return;
+    };
     let (grounded, falls) = track_dir(&dir, |name| {
         // bandai1_walk-back_normal_001.bvh -> walk-back; cmu_131_03_start_hop_stop -> cmu
         let mut parts = name.split('_');

@@ -120,6 +120,11 @@ fn every_clip_gets_a_row_and_a_truncated_bvh_fails_by_file_and_line() {
         Some("he walks forward")
     );
     assert_eq!(row_of("cmu_131_01")["fps"].as_f64(), Some(120.0));
+    // The walk measures as a gait: it travels about a metre a second.
+    let gait = &row_of("bandai1_walk_normal")["stats"]["gait"];
+    let speed = gait["speed"].as_f64().expect("a gait speed");
+    assert!((0.6..2.0).contains(&speed), "{gait}");
+    assert!(gait["cadence"].as_f64().expect("cadence") > 60.0, "{gait}");
 }
 
 #[test]

@@ -4,10 +4,10 @@
 //! model folder is refused naming the bad file, and `icmpg doctor` reports
 //! the encoder in force.
 
-use icmpg::text::TextEncoder;
-use icmpg::text::sentence::SentenceEncoder;
 use crate::common::icmpg;
 use crate::common::minilm::model_dir;
+use icmpg::text::TextEncoder;
+use icmpg::text::sentence::SentenceEncoder;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;

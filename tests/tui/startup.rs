@@ -1,9 +1,8 @@
 //! Starting up as a person does: the real binary in tmux, typing at once.
 
-
+use crate::tmux::{Tmux, shell_quote};
 use std::path::Path;
 use std::time::Duration;
-use crate::tmux::{Tmux, shell_quote};
 
 #[test]
 fn a_prompt_typed_50_ms_after_launch_lands_in_the_editor_in_order() {

@@ -1,7 +1,7 @@
 //! The screen tells what the engine did: its step records, falls, the
 //! candidate it kept, the simulated body; and the preview frames the body.
 
-
+use crate::states::*;
 use glam::{Quat, Vec3};
 use icmpg::motion::Motion;
 use icmpg::mpg::{Event, SegmentStatus, StepRecord};
@@ -11,7 +11,6 @@ use icmpg::tui::{Action, Effect, KeyCommand, Theme, update};
 use insta::assert_snapshot;
 use ratatui::buffer::Buffer;
 use ratatui::style::Color;
-use crate::states::*;
 
 /// The standing body leaning forward from the pelvis: where a simulated
 /// body that tipped over would be.

@@ -94,6 +94,7 @@ mod tests {
             r_sem,
             r_total: 0.0,
             in_top_k: false,
+            fell: false,
             rejected: r_phy.is_none().then(|| "rejected".into()),
         }
     }

@@ -260,12 +260,12 @@ fn selection_is_the_argmax_of_r_phy_plus_beta_r_sem_within_the_top_k() {
 #[test]
 fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
     let mut m = Machine::new(session(
-            "kick",
-            MpgSettings {
-                epsilon: 0.4,
-                ..MpgSettings::default()
-            },
-        ));
+        "kick",
+        MpgSettings {
+            epsilon: 0.4,
+            ..MpgSettings::default()
+        },
+    ));
     let mut w = World::new(vec![seg("he kicks", 32)]);
     let mut calls = 0;
     // Every attempt is below epsilon; the second attempt is the best.
@@ -290,12 +290,12 @@ fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
 #[test]
 fn a_retrigger_that_succeeds_is_not_flagged() {
     let mut m = Machine::new(session(
-            "kick",
-            MpgSettings {
-                epsilon: 0.4,
-                ..MpgSettings::default()
-            },
-        ));
+        "kick",
+        MpgSettings {
+            epsilon: 0.4,
+            ..MpgSettings::default()
+        },
+    ));
     let mut w = World::new(vec![seg("he kicks", 32)]);
     let mut calls = 0;
     w.sem = Box::new(move |_| {

@@ -8,24 +8,10 @@ use icmpg::motion::{JOINTS, Motion};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn on_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| v == "true")
-}
-
-/// A private ICMPG_HOME under the target dir (the codebook is trained once).
-fn shared_home() -> PathBuf {
-    let home = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-home");
-    std::fs::create_dir_all(&home).unwrap();
-    home
-}
+use crate::common::in_ci as on_ci;
 
 fn icmpg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_icmpg"))
-        .args(args)
-        .env("ICMPG_HOME", shared_home())
-        .env_remove("ICMPG_CONFIG")
-        .output()
-        .expect("the binary runs")
+    crate::common::icmpg(&crate::common::shared_home(), args)
 }
 
 fn ok(out: &Output) -> String {
@@ -38,12 +24,7 @@ fn ok(out: &Output) -> String {
 }
 
 fn mocap_clips() -> Option<Vec<PathBuf>> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/bvh");
-    if !dir.is_dir() {
-        assert!(!on_ci(), "CI=true but {} is missing", dir.display());
-        println!("skipped: no mocap at {}", dir.display());
-        return None;
-    }
+    let dir = crate::common::mocap("bvh")?;
     let mut clips: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .flatten()
