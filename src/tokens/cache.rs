@@ -9,7 +9,7 @@ use crate::motion::Motion;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-const MAGIC: &[u8; 8] = b"ICMPGCB\x01";
+const MAGIC: &[u8; 8] = b"ICMPGCB\x02";
 const HEADER: usize = MAGIC.len() + 4 * 3;
 const CHECKSUM: usize = 32;
 

@@ -139,11 +139,12 @@ fn frame_weights() -> [f32; FRAME_DIM] {
     // Height moves every joint; a velocity or yaw-rate error moves every
     // later frame of the window, about half of it on average, and beyond the
     // window it drifts the whole path and makes feet skate, so those count
-    // several times more than their share of MPJPE.
+    // several times more than their share of MPJPE (planar velocity 4.5x:
+    // at 3x a rare gait's path drifted by a fifth of its length).
     let later = FRAMES_PER_TOKEN as f32 / 2.0;
     w[JOINTS * 4] = all;
-    w[JOINTS * 4 + 1] = 3.0 * all * later;
-    w[JOINTS * 4 + 2] = 3.0 * all * later;
+    w[JOINTS * 4 + 1] = 4.5 * all * later;
+    w[JOINTS * 4 + 2] = 4.5 * all * later;
     w[JOINTS * 4 + 3] = 5.0 * spread * later;
     w
 }

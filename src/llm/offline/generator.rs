@@ -10,9 +10,10 @@ use std::collections::BTreeMap;
 /// How much more a sequence of the segment's own action counts than any other.
 const OWN_ACTION_WEIGHT: f32 = 4.0;
 const OTHER_WEIGHT: f32 = 0.25;
-/// Weight of what followed the last token against the action's token
-/// frequencies.
-const BIGRAM_SHARE: f32 = 0.8;
+/// The largest share of the next-token distribution given to what followed
+/// the last token in the demonstrations; the rest goes to the action's token
+/// frequencies, so candidates still differ enough to choose among.
+const BIGRAM_SHARE: f32 = 0.3;
 /// Draws per wanted candidate before duplicates are accepted.
 const DRAWS_PER_CANDIDATE: usize = 4;
 
@@ -24,6 +25,9 @@ pub struct OfflineGenerator;
 struct NGram {
     unigram: BTreeMap<Token, f32>,
     bigram: BTreeMap<Token, BTreeMap<Token, f32>>,
+    /// The part of each context's follow weight that comes from the
+    /// segment's own action.
+    own_follow: BTreeMap<Token, f32>,
     /// Where the action's own sequences start, for a segment with no context.
     starts: BTreeMap<Token, f32>,
 }
@@ -84,30 +88,53 @@ impl NGram {
                 .or_default()
                 .entry(pair[1])
                 .or_insert(0.0) += weight;
+            if weight == OWN_ACTION_WEIGHT {
+                *self.own_follow.entry(pair[0]).or_insert(0.0) += weight;
+            }
         }
     }
 
-    /// The next-token distribution after `last` (or at a segment's start).
+    /// The next-token distribution after `last` (or at a segment's start):
+    /// what followed `last` in the demonstrations, mixed with the action's
+    /// token frequencies. Both are normalised first, so the context keeps its
+    /// share however many tokens the action has (a motion goes on from where
+    /// it is more often than it jumps to any pose of the action), and that
+    /// share is scaled by how much of it the
+    /// segment's own action saw: a context met only in other actions'
+    /// sequences must not outweigh the segment's action. A segment's first
+    /// token comes from where the action's sequences start, not from what
+    /// followed the previous segment's pose, so a stand-up starts rising
+    /// instead of carrying on sitting.
     fn next(&self, last: Option<Token>, at_start: bool) -> Vec<(Token, f32)> {
         let base = if at_start && !self.starts.is_empty() {
             &self.starts
         } else {
             &self.unigram
         };
-        // Raw weights, not per-context probabilities: a context seen only in
-        // other actions' sequences must not outweigh the segment's own action.
-        let follow = last.and_then(|t| self.bigram.get(&t));
+        let follow = last
+            .filter(|_| !at_start)
+            .and_then(|t| Some((self.bigram.get(&t)?, t)));
+        let follow_share = follow.map_or(0.0, |(f, t)| {
+            let total: f32 = f.values().sum();
+            let own = self.own_follow.get(&t).copied().unwrap_or(0.0);
+            if total > 0.0 {
+                BIGRAM_SHARE * own / total
+            } else {
+                0.0
+            }
+        });
         let mut mixed: BTreeMap<Token, f32> = BTreeMap::new();
-        let base_share = if follow.is_some() {
-            1.0 - BIGRAM_SHARE
-        } else {
-            1.0
+        let mut add = |dist: &BTreeMap<Token, f32>, share: f32| {
+            let total: f32 = dist.values().sum();
+            if total > 0.0 && share > 0.0 {
+                for (t, w) in dist {
+                    *mixed.entry(*t).or_insert(0.0) += share * w / total;
+                }
+            }
         };
-        for (t, w) in base {
-            *mixed.entry(*t).or_insert(0.0) += base_share * w;
-        }
-        for (t, w) in follow.into_iter().flatten() {
-            *mixed.entry(*t).or_insert(0.0) += BIGRAM_SHARE * w;
+        add(base, 1.0 - follow_share);
+        if let Some((f, _)) = follow {
+            add(f, follow_share);
         }
         mixed.into_iter().collect()
     }
@@ -254,6 +281,35 @@ pub(crate) mod tests {
             top_p: 0.9,
             seed: 7,
         }
+    }
+
+    #[test]
+    fn the_context_keeps_its_share_and_a_segment_starts_where_its_action_does() {
+        let req = request();
+        let segment = req.current().unwrap();
+        let model = NGram::from_request(&req, segment);
+        let p = |dist: &[(Token, f32)], t: Token| {
+            dist.iter().find(|(x, _)| *x == t).map_or(0.0, |(_, w)| *w)
+        };
+        // After 11 the jump went on to 12 or 14 in every own sequence; 2 and
+        // 3 follow only in the walk's.
+        let after = model.next(Some(11), false);
+        let total: f32 = after.iter().map(|(_, w)| w).sum();
+        assert!((total - 1.0).abs() < 1e-5, "a distribution: {total}");
+        let on = p(&after, 12) + p(&after, 14);
+        assert!(on >= BIGRAM_SHARE, "the context keeps its share: {on}");
+        let walk_context = model.next(Some(2), false);
+        assert!(
+            p(&walk_context, 3) < p(&walk_context, 10) + p(&walk_context, 11),
+            "a context the action never saw does not outweigh it"
+        );
+        // At the segment's start what followed the previous segment's last
+        // token does not count: the jump starts where jumps start.
+        let first = model.next(Some(11), true);
+        assert!(
+            p(&first, 12) + p(&first, 14) == 0.0 && p(&first, 10) > 0.9,
+            "{first:?}"
+        );
     }
 
     #[test]
