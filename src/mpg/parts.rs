@@ -136,10 +136,13 @@ impl Parts {
         let lexicon = crate::llm::offline::Lexicon::load(config_dir.as_deref())?;
         let (planner, generator) = crate::llm::backend::from_settings(
             &config.llm,
-            // The built-in encoder knows only the word lists' words: nothing to add.
+            // The built-in encoder knows only the word lists' words, so its
+            // cosines are no match; it still finds the closest action for a
+            // word nothing knows.
             match config.text.encoder {
                 crate::text::EncoderKind::Builtin => {
                     ActionIndex::from_action_set_with(actions, lexicon)?
+                        .with_closest_encoder(aligner.encoder())
                 }
                 _ => ActionIndex::from_action_set_with(actions, lexicon)?
                     .with_encoder(aligner.encoder()),

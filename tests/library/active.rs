@@ -139,7 +139,8 @@ fn a_slash_is_planned_from_the_imported_label_and_moves_like_the_real_clip() {
     eprintln!("slash poses lie {cm:.1} cm from the real clip's (pelvis-relative, heading-aligned)");
     assert!(cm < 5.0, "{cm:.1} cm");
 
-    // The built-in library has no slash: it is not planned.
+    // The built-in library has no slash: the nearest built-in action is
+    // planned in its place, with a warning that says so.
     let out = ok(icmpg(
         home,
         &[
@@ -156,6 +157,12 @@ fn a_slash_is_planned_from_the_imported_label_and_moves_like_the_real_clip() {
     let segs = segments(&report);
     assert!(segs.iter().all(|s| s["action"] != "slash"), "{segs:?}");
     assert!(segs.iter().all(|s| s["library"] == "builtin"), "{segs:?}");
+    assert_eq!(segs.len(), 2, "no clause dropped: {segs:?}");
+    let warned = segs[0]["warnings"].to_string();
+    assert!(
+        warned.contains("slashes") && warned.contains(segs[0]["action"].as_str().unwrap()),
+        "{segs:?}"
+    );
 }
 
 #[test]

@@ -129,6 +129,16 @@ impl Reader {
         best.filter(|_| !tied).map(|(_, k)| k.clone())
     }
 
+    /// A word the reader knows in no way: not as written, not by its stem,
+    /// not as a misspelling of a known word, and not a number.
+    fn is_unknown(&self, word: &str) -> bool {
+        !self.known.contains(word)
+            && !self.known_stems.contains(&self.stem(word))
+            && !self.lexicon.stopwords.contains(word)
+            && !word.chars().all(|c| c.is_ascii_digit())
+            && self.respelled(word).is_none()
+    }
+
     /// The misspelt words of a clause and how they are read.
     fn respellings(&self, clause: &str) -> Vec<(String, String)> {
         split_words(&clause.to_lowercase().replace('-', ""))
@@ -305,6 +315,9 @@ pub struct ActionMatch {
 struct Embedded {
     encoder: Arc<dyn TextEncoder>,
     actions: Vec<Vec<f32>>,
+    /// Its cosines are trusted as matches; otherwise it only picks the
+    /// closest action for a word nothing else knows, with a warning.
+    matches: bool,
 }
 
 impl std::fmt::Debug for Embedded {
@@ -323,7 +336,8 @@ pub struct ActionIndex {
     /// How many actions have each word as a head (of their verb or of a
     /// synonym): a synonym head many share names none of them surely.
     head_share: BTreeMap<String, usize>,
-    /// When set, a clause whose words name no action is matched by meaning.
+    /// When set, a clause whose words name no action is matched by meaning
+    /// (or only given its closest action, for an encoder not trusted to match).
     embedded: Option<Embedded>,
 }
 
@@ -343,6 +357,8 @@ const SIDE_MISS: f32 = 0.3;
 const BAG: f32 = 0.2;
 /// A clause naming a side fits an action that takes one ("his left hand").
 const SIDED_FIT: f32 = 0.3;
+/// Who a clause is about, when it says so before its verb.
+const PRONOUNS: [&str; 8] = ["he", "she", "they", "someone", "somebody", "i", "we", "you"];
 /// Least cosine between a clause and an action's text for the encoder to
 /// call it a match when the words named none.
 const MIN_COSINE: f32 = 0.35;
@@ -524,7 +540,18 @@ impl ActionIndex {
 
     /// Matches by meaning through `encoder` where a clause's words name no
     /// action ("he saunters" with an encoder that knows "saunter").
-    pub fn with_encoder(mut self, encoder: Arc<dyn TextEncoder>) -> ActionIndex {
+    pub fn with_encoder(self, encoder: Arc<dyn TextEncoder>) -> ActionIndex {
+        self.embedded_with(encoder, true)
+    }
+
+    /// Uses `encoder` only to find the closest action for a clause whose
+    /// words neither the action set nor the lexicon know (`closest`): for an
+    /// encoder whose cosines are too coarse to call a match.
+    pub fn with_closest_encoder(self, encoder: Arc<dyn TextEncoder>) -> ActionIndex {
+        self.embedded_with(encoder, false)
+    }
+
+    fn embedded_with(mut self, encoder: Arc<dyn TextEncoder>, matches: bool) -> ActionIndex {
         // Each sentence alone, then their mean: a sentence encoder blurs a
         // run of sentences into one, and one stray phrasing should not decide.
         let actions = self
@@ -539,7 +566,11 @@ impl ActionIndex {
                 mean
             })
             .collect();
-        self.embedded = Some(Embedded { encoder, actions });
+        self.embedded = Some(Embedded {
+            encoder,
+            actions,
+            matches,
+        });
         self
     }
 
@@ -573,10 +604,39 @@ impl ActionIndex {
         self.nearest(clause)
             .filter(|m| m.score >= MIN_SCORE)
             .or_else(|| {
-                self.by_meaning(clause)
+                self.matching_by_meaning(clause)
                     .filter(|(_, c)| *c >= MIN_COSINE)
                     .map(|(m, _)| m)
             })
+    }
+
+    /// For a clause whose verb is a word nothing knows (not an action's
+    /// word, not the lexicon's, not a misspelling of either): that word and
+    /// the closest action, by meaning when an encoder is set, else by the
+    /// clause's other words. The verb is the first word of a command
+    /// ("moonwalk") or the word after its subject ("he slashes with a
+    /// sword"); a clause that is no action ("the sky is blue", "slowly")
+    /// gives `None`.
+    pub fn closest(&self, clause: &str) -> Option<(String, ActionMatch)> {
+        let lower = clause.to_lowercase().replace('-', "");
+        let words = split_words(&lower);
+        let lexicon = &self.reader.lexicon;
+        let is_subject = |w: &str| PRONOUNS.contains(&w) || lexicon.subjects.contains(w);
+        let at = words
+            .iter()
+            .position(|w| !lexicon.stopwords.contains(*w) && !is_subject(w))?;
+        let commanded = at == 0;
+        let after_subject = words[..at].iter().any(|w| is_subject(w));
+        let verb = words[at];
+        if !(commanded || after_subject) || !self.reader.is_unknown(verb) {
+            return None;
+        }
+        let unknown = verb.to_string();
+        let found = match self.by_meaning(clause) {
+            Some((m, _)) => m,
+            None => self.ranked(clause).into_iter().next()?,
+        };
+        Some((unknown, found))
     }
 
     /// The best action however weak the match (`None` only for an empty
@@ -587,7 +647,19 @@ impl ActionIndex {
         if by_words.by_head {
             return Some(by_words);
         }
-        Some(self.by_meaning(clause).map(|(m, _)| m).unwrap_or(by_words))
+        Some(
+            self.matching_by_meaning(clause)
+                .map(|(m, _)| m)
+                .unwrap_or(by_words),
+        )
+    }
+
+    /// `by_meaning` through an encoder trusted to match.
+    fn matching_by_meaning(&self, clause: &str) -> Option<(ActionMatch, f32)> {
+        self.embedded
+            .as_ref()
+            .filter(|e| e.matches)
+            .and(self.by_meaning(clause))
     }
 
     /// The action whose sentences the encoder finds closest, with the cosine.

@@ -205,8 +205,21 @@ impl OfflinePlanner {
         Some(segment)
     }
 
+    /// The segment for a clause with a word nothing knows: the closest
+    /// action, with a warning naming both.
+    fn closest(&self, clause: &str) -> Option<Segment> {
+        let (word, found) = self.actions.closest(clause)?;
+        let mut segment = self.segment_from(&found, format!("he {}", found.verb), clause);
+        segment.detail.warnings.push(format!(
+            "\"{word}\" names no action in the set; planned as {}, the closest",
+            found.name
+        ));
+        Some(segment)
+    }
+
     /// The plan for a text, without any model: every clause that names a
-    /// motion or a wait becomes a segment.
+    /// motion or a wait becomes a segment, and so does one with a word
+    /// nothing knows (as its closest action, with a warning).
     pub fn plan_text(&self, text: &str) -> Result<Plan, LlmError> {
         if text.trim().is_empty() {
             return Err(LlmError::EmptyPrompt);
@@ -217,6 +230,7 @@ impl OfflinePlanner {
             match self
                 .segment_for(&clause)
                 .or_else(|| self.approximated(&clause))
+                .or_else(|| self.closest(&clause))
             {
                 Some(mut segment) => {
                     for (typed, read) in self.actions.respellings(&clause) {
@@ -448,5 +462,23 @@ mod tests {
             p.plan_text("the sky is blue"),
             Err(LlmError::NoAction(_))
         ));
+    }
+
+    #[test]
+    fn a_verb_nothing_knows_is_planned_as_the_closest_action_with_a_warning() {
+        let p = planner();
+        for text in ["he moonwalks, then waves", "moonwalk, then wave"] {
+            let plan = p.plan_text(text).unwrap();
+            assert_eq!(plan.segments.len(), 2, "{text}: {plan:?}");
+            assert_eq!(plan.segments[1].action, "wave");
+            let warning = plan.segments[0].detail.warnings.join(" ");
+            assert!(
+                warning.contains("moonwalk") && warning.contains(&plan.segments[0].action),
+                "{text}: {warning}"
+            );
+        }
+        // A fragment or a sentence that is no action stays out of the plan.
+        let plan = p.plan_text("walk forward, then slowly").unwrap();
+        assert_eq!(plan.segments.len(), 1, "{plan:?}");
     }
 }
