@@ -7,10 +7,11 @@
 //! one for "he <label>" ("bye" -> wave); otherwise it becomes an action of
 //! its own, with the label's words as its verb, so the planner can plan it
 //! and the generator finds its clips as that action's demonstrations.
+//! `load_active` loads them from the store by the names the settings give.
 
 use super::actions::{Action, ActionSet};
-use super::store::{BUILTIN, StoreError};
-use super::{Clip, Library};
+use super::store::{BUILTIN, StoreError, load_named};
+use super::{Clip, Library, LibrarySettings};
 use crate::llm::offline::ActionIndex;
 use std::collections::BTreeMap;
 
@@ -248,6 +249,21 @@ fn new_action<'a>(name: &str, label: &str, clips: impl Iterator<Item = &'a Clip>
         end: Default::default(),
         idle: false,
     }
+}
+
+/// The libraries `settings.active` names, combined: the built-in one by
+/// default. A library that does not load is an error naming it, never a
+/// fall back to another.
+pub fn load_active(settings: &LibrarySettings) -> Result<ActiveLibrary, StoreError> {
+    let names = settings.active.names();
+    if names.is_empty() {
+        return Err(StoreError::NoneActive);
+    }
+    let libraries = names
+        .into_iter()
+        .map(|name| load_named(&name).map(|library| (name, library)))
+        .collect::<Result<Vec<_>, _>>()?;
+    ActiveLibrary::combine(libraries)
 }
 
 #[cfg(test)]

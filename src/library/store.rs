@@ -1,8 +1,7 @@
 //! User libraries on disk: one folder per library under the data dir,
 //! holding `library.json`; the built-in library is always there as well.
 
-use super::labels::ActiveLibrary;
-use super::{Library, LibrarySettings};
+use super::Library;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -188,19 +187,4 @@ pub fn load_named(name: &str) -> Result<Library, StoreError> {
         BUILTIN => Ok(Library::builtin()),
         name => load_library_in(&libraries_dir()?, name),
     }
-}
-
-/// The libraries `settings.active` names, combined: the built-in one by
-/// default. A library that does not load is an error naming it, never a
-/// fall back to another.
-pub fn load_active(settings: &LibrarySettings) -> Result<ActiveLibrary, StoreError> {
-    let names = settings.active.names();
-    if names.is_empty() {
-        return Err(StoreError::NoneActive);
-    }
-    let libraries = names
-        .into_iter()
-        .map(|name| load_named(&name).map(|library| (name, library)))
-        .collect::<Result<Vec<_>, _>>()?;
-    ActiveLibrary::combine(libraries)
 }

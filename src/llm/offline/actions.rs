@@ -72,7 +72,7 @@ impl Reader {
         let lists = [&l.stopwords, &l.subjects, &l.directions, &l.body_parts];
         let words: Vec<String> = lists.into_iter().flatten().cloned().collect();
         reader.learn(&words.join(" "));
-        reader.learn(&super::planner::planner_words());
+        reader.learn(&super::extent::planner_words());
         let stems = l
             .same
             .iter()

@@ -4,7 +4,7 @@
 //! starts from the posture the body is in; an action that needs another
 //! posture gets the transitions to it inserted and marked as inserted.
 use super::actions::ActionIndex;
-use super::planner::{Extent, segment_frames};
+use super::extent::{Extent, segment_frames};
 use crate::library::actions::Postures;
 use crate::llm::{Plan, Posture, Prop, PropKind, Segment};
 
