@@ -46,13 +46,6 @@ pub fn load_parts(config: &Config) -> anyhow::Result<Parts> {
         bar.finish_and_clear();
     }
     let parts = parts?;
-    let secs = parts.build.elapsed.as_secs_f64();
-    if parts.build.from_cache {
-        eprintln!("library `{name}`: loaded from the cache in {secs:.2} s");
-    } else {
-        eprintln!(
-            "library `{name}`: built its codebook and index in {secs:.2} s (cached for next time)"
-        );
-    }
+    eprintln!("{}", parts.build_summary());
     Ok(parts)
 }

@@ -77,6 +77,20 @@ impl Parts {
         Parts::build_in(config, Some(cache_dir))
     }
 
+    /// How the parts were had, for a person: from the cache or built, and
+    /// how long it took.
+    pub fn build_summary(&self) -> String {
+        let name = &self.active.name;
+        let secs = self.build.elapsed.as_secs_f64();
+        if self.build.from_cache {
+            format!("library `{name}`: loaded from the cache in {secs:.2} s")
+        } else {
+            format!(
+                "library `{name}`: built its codebook and index in {secs:.2} s (cached for next time)"
+            )
+        }
+    }
+
     fn build_in(config: &Config, cache_dir: Option<&Path>) -> Result<Parts, PartsError> {
         let started = Instant::now();
         let active = load_active(&config.library)?;

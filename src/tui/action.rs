@@ -195,6 +195,9 @@ pub struct Backend {
     pub planner: String,
     pub generator: String,
     pub model: String,
+    /// How the active libraries' parts were had ("library `studio`: built
+    /// its codebook and index in 31.2 s"), shown once they are loaded.
+    pub library: String,
 }
 
 /// A saved session as the open dialog lists it.

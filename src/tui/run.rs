@@ -199,6 +199,7 @@ async fn event_loop(
                             planner: names.planner,
                             generator: names.generator,
                             model,
+                            library: parts.build_summary(),
                         }));
                         lp.parts = Some(parts);
                         if let Some(run) = lp.pending_run.take() {

@@ -91,6 +91,9 @@ pub fn update(state: &mut State, action: Action) -> Vec<Effect> {
             Vec::new()
         }
         Action::BackendReady(backend) => {
+            if !backend.library.is_empty() {
+                state.message = Some((Level::Info, backend.library.clone()));
+            }
             state.backend = backend;
             Vec::new()
         }

@@ -18,6 +18,7 @@ pub fn new_state() -> State {
         planner: "offline".to_string(),
         generator: "offline".to_string(),
         model: String::new(),
+        library: String::new(),
     };
     State::new(MpgSettings::default(), backend, "/tmp/exports".into())
 }

@@ -547,3 +547,24 @@ fn an_opened_unfinished_session_resumes() {
     assert!(state.phase.is_running(), "{:?}", state.phase);
     assert_eq!(state.segments.len(), 3);
 }
+
+#[test]
+fn loaded_parts_say_how_the_library_was_had() {
+    let mut state = new_state();
+    let mut backend = state.backend.clone();
+    backend.library = "library `studio`: built its codebook and index in 31.20 s".into();
+    update(&mut state, Action::BackendReady(backend));
+    let (_, message) = state.message.clone().expect("a status message");
+    assert!(
+        message.contains("studio") && message.contains("31.20 s"),
+        "{message}"
+    );
+    // A backend with nothing to say leaves the status line as it was.
+    state.message = None;
+    let quiet = icmpg::tui::app::Backend {
+        library: String::new(),
+        ..state.backend.clone()
+    };
+    update(&mut state, Action::BackendReady(quiet));
+    assert!(state.message.is_none());
+}

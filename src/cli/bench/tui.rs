@@ -43,6 +43,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
             planner: names.planner,
             generator: names.generator,
             model: String::new(),
+            library: parts.build_summary(),
         },
         std::env::temp_dir(),
     );
