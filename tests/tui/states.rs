@@ -47,15 +47,22 @@ pub fn plan() -> Vec<SegmentState> {
     ]
 }
 
+/// Candidate `i` as the engine reports it: the first five are the top-K by
+/// R_phy and scored against the words; the rest have R_phy alone.
 pub fn candidate(i: usize) -> Candidate {
     let r_phy = 0.95 - 0.07 * i as f32;
-    let r_sem = 0.30 + 0.04 * ((i * 7) % 5) as f32;
+    let in_top_k = i < 5;
+    let r_sem = if in_top_k {
+        0.30 + 0.04 * ((i * 7) % 5) as f32
+    } else {
+        0.0
+    };
     Candidate {
         tokens: (0..4).map(|t| (17 * i + 3 * t + 5) as u16).collect(),
         r_phy,
         r_sem,
         r_total: r_phy + r_sem,
-        in_top_k: i < 3,
+        in_top_k,
         rejected: (i == 9).then(|| "the rollout exploded".to_string()),
         fell: i == 8,
     }

@@ -97,6 +97,7 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         let tokens: Vec<String> = c.tokens.iter().map(|t| format!("mt{t}")).collect();
         let reward =
             |v: f32| Cell::from(format!("{v:>5.2}")).style(Style::new().fg(ctx.theme.reward(v)));
+        let not_scored = || Cell::from("    –").style(Style::new().fg(ctx.theme.dim));
         let mut mark = Vec::new();
         let chosen = step
             .chosen
@@ -126,13 +127,23 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
             Cell::from(format!("{cursor}{:>2}", i + 1)),
             Cell::from(fit(&tokens.join(" "), token_width)).style(Style::new().fg(ctx.theme.text)),
             reward(c.r_phy),
-            reward(c.r_sem),
+            // Only the top-K by R_phy are scored against the words: the
+            // others have no R_sem, so no R_total to compare either.
+            if c.in_top_k {
+                reward(c.r_sem)
+            } else {
+                not_scored()
+            },
             // R_total is R_phy + beta R_sem, up to 1 + beta.
-            Cell::from(format!("{:>5.2}", c.r_total)).style(
-                Style::new().fg(ctx
-                    .theme
-                    .reward(c.r_total / (1.0 + state.settings.beta.max(0.0)))),
-            ),
+            if c.in_top_k {
+                Cell::from(format!("{:>5.2}", c.r_total)).style(
+                    Style::new().fg(ctx
+                        .theme
+                        .reward(c.r_total / (1.0 + state.settings.beta.max(0.0)))),
+                )
+            } else {
+                not_scored()
+            },
             if c.fell {
                 Cell::from("fell").style(Style::new().fg(ctx.theme.poor).bold())
             } else {
