@@ -132,6 +132,19 @@ impl Parts {
             .collect();
         let actions = &active.actions;
         let encoder = crate::text::encoder_from_settings(&config.text, actions)?;
+        // A sentence model's embeddings of the action set and the labels are
+        // the same every run: kept on disk, they cost a read, not seconds.
+        let remembered = match (&config.text.encoder, cache_dir) {
+            (crate::text::EncoderKind::Builtin, _) | (_, None) => None,
+            (_, Some(dir)) => Some(Arc::new(crate::text::RememberedEncoder::new(
+                encoder.clone(),
+                dir,
+            ))),
+        };
+        let encoder: Arc<dyn crate::text::TextEncoder> = match &remembered {
+            Some(r) => r.clone(),
+            None => encoder,
+        };
         let aligner =
             crate::text::aligner_from_settings(&config.text, encoder.clone(), &demonstrations)?;
         // N_G is a loop setting: the scorer looks at `mpg.key_frames`.
@@ -164,6 +177,9 @@ impl Parts {
             },
             prompt_dir.as_deref().filter(|d| d.is_dir()),
         )?;
+        if let Some(Err(e)) = remembered.map(|r| r.save()) {
+            tracing::warn!("the text embeddings could not be kept for the next run: {e}");
+        }
         let hash = active.library.content_hash();
         Ok(Parts {
             library: format!("{} ({})", active.name, &hash[..hash.len().min(12)]),

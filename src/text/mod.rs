@@ -14,14 +14,21 @@ pub mod aligner;
 pub mod bert;
 pub mod builtin;
 pub mod onnx;
+pub mod remembered;
 pub mod sentence;
 
 pub use aligner::{Projection, SemAligner};
 pub use builtin::{BuiltinEncoder, DEFAULT_HASH_DIM, Lexicon};
+pub use remembered::RememberedEncoder;
 
 /// Turns text into an L2-normalised embedding.
 pub trait TextEncoder: Send + Sync {
     fn name(&self) -> String;
+    /// What its embeddings depend on (the model's files, not only where they
+    /// are), so remembered embeddings are never taken from another model.
+    fn fingerprint(&self) -> String {
+        self.name()
+    }
     fn dim(&self) -> usize;
     /// L2-normalised; the zero vector only for text with nothing to embed.
     fn encode(&self, text: &str) -> Vec<f32>;

@@ -109,6 +109,7 @@ pub struct SentenceEncoder {
     tokenizer: tokenizers::Tokenizer,
     pooling: Pooling,
     remembered: Mutex<HashMap<String, Vec<f32>>>,
+    fingerprint: String,
 }
 
 impl SentenceEncoder {
@@ -149,6 +150,7 @@ impl SentenceEncoder {
             .map_err(|e| tok_err(e.to_string()))?;
         let bert = Bert::load(config, &dir.join("model.safetensors"))?;
         Ok(SentenceEncoder {
+            fingerprint: fingerprint(dir, limit, &pooling),
             dir: dir.to_path_buf(),
             bert,
             tokenizer,
@@ -189,9 +191,27 @@ impl SentenceEncoder {
     }
 }
 
+/// The model's config and tokenizer, its weights' size, the pooling and the
+/// token limit: what a sentence's embedding depends on, read in milliseconds.
+fn fingerprint(dir: &Path, limit: usize, pooling: &Pooling) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for file in ["config.json", "tokenizer.json"] {
+        h.update(std::fs::read(dir.join(file)).unwrap_or_default());
+    }
+    let weights = std::fs::metadata(dir.join("model.safetensors")).map_or(0, |m| m.len());
+    h.update(weights.to_le_bytes());
+    h.update(format!("{pooling:?} {limit}").as_bytes());
+    format!("bert {}", hex::encode(&h.finalize()[..16]))
+}
+
 impl TextEncoder for SentenceEncoder {
     fn name(&self) -> String {
         format!("bert({})", self.dir.display())
+    }
+
+    fn fingerprint(&self) -> String {
+        self.fingerprint.clone()
     }
 
     fn dim(&self) -> usize {

@@ -327,3 +327,45 @@ fn doctor_reports_the_installed_minilm_as_loading() {
         Some(64)
     );
 }
+
+#[test]
+fn parts_with_minilm_keep_their_text_embeddings_for_the_next_run() {
+    use icmpg::config::Config;
+    use icmpg::mpg::Parts;
+    use icmpg::text::{EncoderKind, RememberedEncoder};
+    use std::sync::Arc;
+    let Some(home) = installed_home() else { return };
+    let model = model_dir(home);
+    let mut config = Config::default();
+    config.text.encoder = EncoderKind::Folder(model.clone());
+    let cache = tempfile::tempdir().expect("temp dir");
+    let timed = || {
+        let started = std::time::Instant::now();
+        Parts::build(&config, cache.path()).expect("parts with MiniLM");
+        started.elapsed().as_secs_f64()
+    };
+    let first = timed();
+    let encoder = Arc::new(SentenceEncoder::load(&model, config.text.max_tokens).unwrap());
+    let kept = RememberedEncoder::new(encoder.clone(), cache.path());
+    // Every action's verb, synonyms and phrasings, and the library's labels.
+    assert!(kept.len() > 300, "{} embeddings kept", kept.len());
+    let second = timed();
+    eprintln!("parts with MiniLM: first build {first:.2} s, second {second:.2} s");
+    // What comes back from the file is what the model gives.
+    let text = "a person waves with the right hand";
+    let fresh = encoder.try_encode(text).unwrap();
+    let remembered = RememberedEncoder::new(encoder, cache.path());
+    remembered.encode(text);
+    remembered.save().unwrap();
+    let reread = RememberedEncoder::new(
+        Arc::new(SentenceEncoder::load(&model, config.text.max_tokens).unwrap()),
+        cache.path(),
+    );
+    let back = reread.encode(text);
+    let diff = fresh
+        .iter()
+        .zip(&back)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
+    assert!(diff == 0.0, "read back {diff} away");
+}

@@ -1,0 +1,304 @@
+//! Embeddings kept on disk between runs, per encoder: a sentence model takes
+//! seconds to embed an action set and a library's labels, and they are the
+//! same texts every time. The file sits in the user cache dir under a hash of
+//! the encoder's fingerprint; one that does not read back exactly is ignored
+//! and written anew.
+use super::TextEncoder;
+use sha2::{Digest, Sha256};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+const MAGIC: &[u8; 8] = b"ICMPGTE\x01";
+const CHECKSUM: usize = 32;
+
+/// An encoder whose embeddings are read from and saved to a file.
+pub struct RememberedEncoder {
+    inner: Arc<dyn TextEncoder>,
+    path: PathBuf,
+    memory: Mutex<Memory>,
+}
+
+#[derive(Default)]
+struct Memory {
+    embeddings: HashMap<String, Vec<f32>>,
+    /// Texts embedded since the file was read.
+    fresh: usize,
+}
+
+impl RememberedEncoder {
+    /// `inner` with the embeddings its file in `cache_dir` holds.
+    pub fn new(inner: Arc<dyn TextEncoder>, cache_dir: &Path) -> RememberedEncoder {
+        let path = file_for(cache_dir, inner.as_ref());
+        let embeddings = std::fs::read(&path)
+            .ok()
+            .and_then(|bytes| from_bytes(&bytes, inner.dim()))
+            .unwrap_or_default();
+        RememberedEncoder {
+            inner,
+            path,
+            memory: Mutex::new(Memory {
+                embeddings,
+                fresh: 0,
+            }),
+        }
+    }
+
+    /// How many embeddings it holds.
+    pub fn len(&self) -> usize {
+        self.memory().embeddings.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes the file when texts were embedded since it was read.
+    pub fn save(&self) -> Result<(), crate::io::IoError> {
+        let bytes = {
+            let mut memory = self.memory();
+            if memory.fresh == 0 {
+                return Ok(());
+            }
+            memory.fresh = 0;
+            to_bytes(&memory.embeddings, self.inner.dim())
+        };
+        if let Some(folder) = self.path.parent() {
+            std::fs::create_dir_all(folder).map_err(|source| crate::io::IoError::Write {
+                path: folder.to_path_buf(),
+                source,
+            })?;
+        }
+        crate::io::atomic::write_atomic(&self.path, &bytes)
+    }
+
+    fn memory(&self) -> std::sync::MutexGuard<'_, Memory> {
+        self.memory.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+impl TextEncoder for RememberedEncoder {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+
+    fn fingerprint(&self) -> String {
+        self.inner.fingerprint()
+    }
+
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+
+    fn encode(&self, text: &str) -> Vec<f32> {
+        self.encode_batch(&[text])
+            .pop()
+            .unwrap_or_else(|| vec![0.0; self.dim()])
+    }
+
+    fn encode_batch(&self, texts: &[&str]) -> Vec<Vec<f32>> {
+        let known: Vec<Option<Vec<f32>>> = {
+            let memory = self.memory();
+            texts
+                .iter()
+                .map(|t| memory.embeddings.get(*t).cloned())
+                .collect()
+        };
+        let missing: Vec<&str> = texts
+            .iter()
+            .zip(&known)
+            .filter(|(_, k)| k.is_none())
+            .map(|(t, _)| *t)
+            .collect();
+        if missing.is_empty() {
+            return known.into_iter().flatten().collect();
+        }
+        let embedded = self.inner.encode_batch(&missing);
+        let mut memory = self.memory();
+        for (text, v) in missing.iter().zip(&embedded) {
+            if memory
+                .embeddings
+                .insert(text.to_string(), v.clone())
+                .is_none()
+            {
+                memory.fresh += 1;
+            }
+        }
+        let mut embedded = embedded.into_iter();
+        known
+            .into_iter()
+            .map(|k| {
+                k.or_else(|| embedded.next())
+                    .unwrap_or_else(|| vec![0.0; self.inner.dim()])
+            })
+            .collect()
+    }
+}
+
+/// The file of an encoder in `cache_dir`, named by its fingerprint.
+fn file_for(cache_dir: &Path, encoder: &dyn TextEncoder) -> PathBuf {
+    let mut h = Sha256::new();
+    h.update(MAGIC);
+    h.update(encoder.fingerprint().as_bytes());
+    h.update((encoder.dim() as u32).to_le_bytes());
+    let key = hex::encode(&h.finalize()[..12]);
+    cache_dir.join("text").join(format!("embeddings-{key}.bin"))
+}
+
+fn to_bytes(embeddings: &HashMap<String, Vec<f32>>, dim: usize) -> Vec<u8> {
+    let mut texts: Vec<&String> = embeddings.keys().collect();
+    texts.sort();
+    let mut out = Vec::new();
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&(dim as u32).to_le_bytes());
+    out.extend_from_slice(&(texts.len() as u32).to_le_bytes());
+    for text in texts {
+        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+        out.extend_from_slice(text.as_bytes());
+        for x in &embeddings[text] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    let sum = Sha256::digest(&out);
+    out.extend_from_slice(&sum);
+    out
+}
+
+fn from_bytes(bytes: &[u8], dim: usize) -> Option<HashMap<String, Vec<f32>>> {
+    let body = bytes.get(..bytes.len().checked_sub(CHECKSUM)?)?;
+    if Sha256::digest(body).as_slice() != &bytes[body.len()..] {
+        return None;
+    }
+    let mut at = 0;
+    let mut take = |n: usize| {
+        let slice = body.get(at..at + n)?;
+        at += n;
+        Some(slice)
+    };
+    if take(MAGIC.len())? != MAGIC {
+        return None;
+    }
+    let mut int =
+        || -> Option<usize> { Some(u32::from_le_bytes(take(4)?.try_into().ok()?) as usize) };
+    if int()? != dim {
+        return None;
+    }
+    let count = int()?;
+    let mut out = HashMap::with_capacity(count.min(1 << 16));
+    for _ in 0..count {
+        let len = u32::from_le_bytes(take(4)?.try_into().ok()?) as usize;
+        let text = std::str::from_utf8(take(len)?).ok()?.to_string();
+        let v = take(dim * 4)?
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        out.insert(text, v);
+    }
+    (at == body.len()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// The built-in encoder, counting the texts it is asked to embed.
+    struct Counting {
+        inner: crate::text::BuiltinEncoder,
+        asked: AtomicUsize,
+    }
+
+    impl TextEncoder for Counting {
+        fn name(&self) -> String {
+            "counting".into()
+        }
+        fn dim(&self) -> usize {
+            self.inner.dim()
+        }
+        fn encode(&self, text: &str) -> Vec<f32> {
+            self.asked.fetch_add(1, Ordering::SeqCst);
+            self.inner.encode(text)
+        }
+    }
+
+    fn counting() -> Arc<Counting> {
+        Arc::new(Counting {
+            inner: crate::text::BuiltinEncoder::new(crate::library::ActionSet::builtin()),
+            asked: AtomicUsize::new(0),
+        })
+    }
+
+    #[test]
+    fn embeddings_come_back_from_the_file_in_the_next_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let texts = ["he walks forward", "he waves", "he sits down"];
+        let first = counting();
+        let cached = RememberedEncoder::new(first.clone(), dir.path());
+        let embedded = cached.encode_batch(&texts);
+        assert_eq!(first.asked.load(Ordering::SeqCst), 3);
+        cached.save().unwrap();
+        assert!(cached.path().is_file());
+
+        let second = counting();
+        let again = RememberedEncoder::new(second.clone(), dir.path());
+        assert_eq!(again.len(), 3);
+        assert_eq!(again.encode_batch(&texts), embedded);
+        assert_eq!(again.encode("he waves"), embedded[1]);
+        assert_eq!(second.asked.load(Ordering::SeqCst), 0, "all from the file");
+        // A new text still goes to the encoder, in its place in the batch.
+        let mixed = again.encode_batch(&["he waves", "he jumps"]);
+        assert_eq!(second.asked.load(Ordering::SeqCst), 1);
+        assert_eq!(mixed[0], embedded[1]);
+        assert_eq!(mixed[1], second.inner.encode("he jumps"));
+    }
+
+    #[test]
+    fn a_damaged_file_is_ignored_and_written_anew() {
+        let dir = tempfile::tempdir().unwrap();
+        let cached = RememberedEncoder::new(counting(), dir.path());
+        cached.encode("he bows");
+        cached.save().unwrap();
+        let mut bytes = std::fs::read(cached.path()).unwrap();
+        let middle = bytes.len() / 2;
+        bytes[middle] ^= 0x40;
+        std::fs::write(cached.path(), &bytes).unwrap();
+
+        let encoder = counting();
+        let reread = RememberedEncoder::new(encoder.clone(), dir.path());
+        assert!(reread.is_empty(), "a damaged file is not trusted");
+        reread.encode("he bows");
+        assert_eq!(encoder.asked.load(Ordering::SeqCst), 1);
+        reread.save().unwrap();
+        assert_eq!(RememberedEncoder::new(counting(), dir.path()).len(), 1);
+    }
+
+    #[test]
+    fn another_model_does_not_read_the_file() {
+        struct Other(Arc<Counting>);
+        impl TextEncoder for Other {
+            fn name(&self) -> String {
+                "counting".into()
+            }
+            fn fingerprint(&self) -> String {
+                "counting, retrained".into()
+            }
+            fn dim(&self) -> usize {
+                self.0.dim()
+            }
+            fn encode(&self, text: &str) -> Vec<f32> {
+                self.0.encode(text)
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let cached = RememberedEncoder::new(counting(), dir.path());
+        cached.encode("he bows");
+        cached.save().unwrap();
+        let other = RememberedEncoder::new(Arc::new(Other(counting())), dir.path());
+        assert!(other.is_empty());
+        assert_ne!(other.path(), cached.path());
+    }
+}
