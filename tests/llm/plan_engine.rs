@@ -87,6 +87,15 @@ async fn sitting_down_waiting_and_standing_up_stays_upright_in_physics() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lying_down_and_getting_up_stays_upright_in_physics_at_several_seeds() {
+    let prompt = "lie down, then get up";
+    for seed in [1, 2, 3] {
+        let out = run(prompt, seed).await;
+        assert_upright_in_physics(&format!("{prompt} (seed {seed})"), &out.motion);
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_named_limb_does_it_at_several_seeds() {
     for seed in [1, 2, 3] {
         let out = run("a person waves with the left hand", seed).await;

@@ -1,9 +1,11 @@
-//! The offline generator: candidates sampled from the demonstrations' token
-//! statistics, a bigram model over A_dem and S_dem conditioned on the
-//! segment's action, with the same temperature and top-p knobs as a model.
+//! The offline generator: candidates that play the segment's action's own
+//! demonstrations from where the segment stands, and candidates sampled from
+//! the demonstrations' token statistics (a bigram model over A_dem and S_dem
+//! conditioned on the segment's action, with the same temperature and top-p
+//! knobs as a model); the loop's rewards choose among them.
 use crate::llm::{Demonstration, GenerateRequest, Generator, LlmError, Proposals, Segment};
 use crate::rng::Rng;
-use crate::tokens::Token;
+use crate::tokens::{FRAMES_PER_TOKEN, Token};
 use async_trait::async_trait;
 use std::collections::BTreeMap;
 
@@ -13,7 +15,10 @@ const OTHER_WEIGHT: f32 = 0.25;
 /// The largest share of the next-token distribution given to what followed
 /// the last token in the demonstrations; the rest goes to the action's token
 /// frequencies, so candidates still differ enough to choose among.
-const BIGRAM_SHARE: f32 = 0.3;
+const BIGRAM_SHARE: f32 = 0.45;
+/// The share of candidates that play a demonstration of the action from
+/// where the segment stands; the rest are sampled token by token.
+const ALIGNED_SHARE: f64 = 0.7;
 /// Draws per wanted candidate before duplicates are accepted.
 const DRAWS_PER_CANDIDATE: usize = 4;
 
@@ -33,38 +38,13 @@ struct NGram {
 }
 
 impl NGram {
-    /// A one-sided segment draws on its action's demonstrations of the side
-    /// asked only: the other side's are left out, and so is the action's
-    /// A_dem (of no known side) when S_dem holds the side asked.
+    /// The demonstrations' statistics, the segment's own action's
+    /// sequences counting more than the others'.
     fn from_request(req: &GenerateRequest, segment: &Segment) -> NGram {
-        let action = segment.action.as_str();
-        let side = segment.detail.side;
         let mut model = NGram::default();
-        let own = |a: Option<&str>| {
-            if a == Some(action) {
-                OWN_ACTION_WEIGHT
-            } else {
-                OTHER_WEIGHT
-            }
-        };
-        let other_side = |demo: &Demonstration| {
-            demo.action.as_deref() == Some(action)
-                && side.is_some()
-                && demo.side.is_some_and(|s| Some(s) != side)
-        };
-        let side_shown = side.is_some()
-            && req
-                .s_dem
-                .iter()
-                .any(|d| d.action.as_deref() == Some(action) && d.side == side);
-        for (name, tokens) in &req.a_dem {
-            if side_shown && name == action {
-                continue;
-            }
-            model.add(tokens, own(Some(name)), req.vocabulary);
-        }
-        for demo in req.s_dem.iter().filter(|d| !other_side(d)) {
-            model.add(&demo.tokens, own(demo.action.as_deref()), req.vocabulary);
+        for (tokens, own) in sequences(req, segment) {
+            let weight = if own { OWN_ACTION_WEIGHT } else { OTHER_WEIGHT };
+            model.add(tokens, weight, req.vocabulary);
         }
         model
     }
@@ -140,6 +120,67 @@ impl NGram {
     }
 }
 
+/// The demonstration sequences a segment draws on, each with whether it is
+/// of the segment's own action. A one-sided segment draws on its action's
+/// demonstrations of the side asked only: the other side's are left out, and
+/// so is the action's A_dem (of no known side) when S_dem holds the side
+/// asked.
+fn sequences<'a>(req: &'a GenerateRequest, segment: &Segment) -> Vec<(&'a [Token], bool)> {
+    let action = segment.action.as_str();
+    let side = segment.detail.side;
+    let other_side = |demo: &Demonstration| {
+        demo.action.as_deref() == Some(action)
+            && side.is_some()
+            && demo.side.is_some_and(|s| Some(s) != side)
+    };
+    let side_shown = side.is_some()
+        && req
+            .s_dem
+            .iter()
+            .any(|d| d.action.as_deref() == Some(action) && d.side == side);
+    let a_dem = req
+        .a_dem
+        .iter()
+        .filter(|(name, _)| !(side_shown && name == action))
+        .map(|(name, tokens)| (tokens.as_slice(), name == action));
+    let s_dem = req
+        .s_dem
+        .iter()
+        .filter(|d| !other_side(d))
+        .map(|d| (d.tokens.as_slice(), d.action.as_deref() == Some(action)));
+    a_dem.chain(s_dem).collect()
+}
+
+/// A candidate that plays one of the action's own demonstrations from where
+/// the segment stands: at the same share of its length as the segment has
+/// done of its own (so a squat goes down and comes up again within its
+/// segment), or, for a segment longer than the demonstration (a count, a
+/// long walk), from the tokens done so far, round and round. `None` without
+/// a demonstration of the action.
+fn aligned(
+    own: &[&[Token]],
+    req: &GenerateRequest,
+    segment: &Segment,
+    rng: &mut Rng,
+) -> Option<Vec<Token>> {
+    if own.is_empty() {
+        return None;
+    }
+    let demo = own[(rng.next_f64() * own.len() as f64) as usize % own.len()];
+    let total = (segment.frames / FRAMES_PER_TOKEN).max(1);
+    let done = req.segment_tokens.len();
+    let at = |k: usize| -> Token {
+        let n = done + k;
+        let i = if total <= demo.len() {
+            (n * demo.len() / total).min(demo.len() - 1)
+        } else {
+            n % demo.len()
+        };
+        demo[i]
+    };
+    Some((0..req.horizon.max(1)).map(at).collect())
+}
+
 /// Draws one token: probabilities sharpened or flattened by temperature, then
 /// cut to the smallest set whose mass reaches top-p.
 fn sample(dist: &[(Token, f32)], temperature: f32, top_p: f32, rng: &mut Rng) -> Option<Token> {
@@ -197,6 +238,13 @@ impl OfflineGenerator {
                 excerpt: String::new(),
             });
         }
+        let own: Vec<&[Token]> = sequences(req, segment)
+            .into_iter()
+            .filter(|(tokens, own)| {
+                *own && !tokens.is_empty() && tokens.iter().all(|t| (*t as usize) < req.vocabulary)
+            })
+            .map(|(tokens, _)| tokens)
+            .collect();
         let context = req.segment_tokens.last().or(req.prefix.last()).copied();
         let horizon = req.horizon.max(1);
         let wanted = req.candidates.max(1);
@@ -207,6 +255,16 @@ impl OfflineGenerator {
                 break;
             }
             let mut rng = Rng::fork(req.seed, draw as u64);
+            if rng.next_f64() < ALIGNED_SHARE
+                && let Some(tokens) = aligned(&own, req, segment, &mut rng)
+            {
+                if candidates.contains(&tokens) {
+                    duplicates.push(tokens);
+                } else {
+                    candidates.push(tokens);
+                }
+                continue;
+            }
             let mut last = context;
             let mut tokens = Vec::with_capacity(horizon);
             for j in 0..horizon {
@@ -310,6 +368,42 @@ pub(crate) mod tests {
             p(&first, 12) + p(&first, 14) == 0.0 && p(&first, 10) > 0.9,
             "{first:?}"
         );
+    }
+
+    #[test]
+    fn aligned_candidates_play_the_demonstration_from_where_the_segment_stands() {
+        let demo: &[Token] = &[10, 11, 12, 13, 14, 15, 16, 17];
+        let mut req = request();
+        req.horizon = 2;
+        let mut segment = req.current().unwrap().clone();
+        let mut rng = Rng::new(1);
+        // A segment as long as the demonstration plays it in step.
+        segment.frames = 8 * FRAMES_PER_TOKEN;
+        req.segment_tokens = vec![];
+        assert_eq!(
+            aligned(&[demo], &req, &segment, &mut rng),
+            Some(vec![10, 11])
+        );
+        req.segment_tokens = vec![0; 4];
+        assert_eq!(
+            aligned(&[demo], &req, &segment, &mut rng),
+            Some(vec![14, 15])
+        );
+        // A shorter one goes through it faster and ends at its end.
+        segment.frames = 4 * FRAMES_PER_TOKEN;
+        req.segment_tokens = vec![0; 2];
+        assert_eq!(
+            aligned(&[demo], &req, &segment, &mut rng),
+            Some(vec![14, 16])
+        );
+        // A longer one (a count) plays it again.
+        segment.frames = 16 * FRAMES_PER_TOKEN;
+        req.segment_tokens = vec![0; 7];
+        assert_eq!(
+            aligned(&[demo], &req, &segment, &mut rng),
+            Some(vec![17, 10])
+        );
+        assert_eq!(aligned(&[], &req, &segment, &mut rng), None);
     }
 
     #[test]
