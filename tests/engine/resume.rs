@@ -68,23 +68,29 @@ async fn a_session_holding_unsimulated_steps_resumes_to_the_same_motion() {
     config.physics.joint_stiffness = f32::INFINITY;
     let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("engine-tests-cache");
     let parts = Arc::new(Parts::build(&config, &cache).expect("parts build"));
-    let settings = MpgSettings {
-        seed: 5,
-        max_retriggers: 0,
-        ..MpgSettings::default()
-    };
-    let session = new_session("walk forward, then wave", settings, parts.backends());
-    let whole = run(parts.clone(), session, false).await;
-    let warned = whole
-        .iter()
-        .filter(|e| matches!(e, Event::Warning(w) if w.contains("unsimulated")))
-        .count();
-    let whole = finished(&whole);
-    let steps: Vec<_> = whole.segments.iter().flat_map(|s| &s.steps).collect();
-    let unsimulated = steps.iter().position(|s| s.fell && s.r_phy == 0.0);
-    let unsimulated = unsimulated.expect("no step was kept unsimulated");
-    assert!(warned >= 1);
-    assert!(unsimulated + 1 < steps.len(), "{} steps", steps.len());
+    // Not every blown-up rollout is refused (some only fall at once), so
+    // the first seed whose run keeps a step unsimulated, before its last.
+    let mut found = None;
+    for seed in 5..25 {
+        let settings = MpgSettings {
+            seed,
+            max_retriggers: 0,
+            ..MpgSettings::default()
+        };
+        let session = new_session("walk forward, then wave", settings, parts.backends());
+        let events = run(parts.clone(), session, false).await;
+        let warned = events
+            .iter()
+            .any(|e| matches!(e, Event::Warning(w) if w.contains("unsimulated")));
+        let whole = finished(&events);
+        let steps: Vec<_> = whole.segments.iter().flat_map(|s| &s.steps).collect();
+        let unsimulated = steps.iter().position(|s| s.fell && s.r_phy == 0.0);
+        if let Some(at) = unsimulated.filter(|at| warned && at + 1 < steps.len()) {
+            found = Some((whole, at));
+            break;
+        }
+    }
+    let (whole, unsimulated) = found.expect("no run kept a step unsimulated before its last");
 
     // Killed just after the unsimulated step was saved.
     let cut = cut_after(&whole, unsimulated + 1);

@@ -119,24 +119,27 @@ impl OfflinePlanner {
     /// the nearest action the lexicon gives, with a warning naming both.
     fn approximated(&self, clause: &str) -> Option<Segment> {
         let (word, found) = self.actions.lacking(clause)?;
-        let mut segment = self.segment_from(&found, format!("he {}", found.verb), clause);
-        segment.detail.warnings.push(format!(
-            "{word} is not in the action set; planned as {}",
-            found.name
-        ));
-        Some(segment)
+        let warning = format!("{word} is not in the action set; planned as {}", found.name);
+        Some(self.stand_in(&found, clause, warning))
     }
 
     /// The segment for a clause with a word nothing knows: the closest
     /// action, with a warning naming both.
     fn closest(&self, clause: &str) -> Option<Segment> {
         let (word, found) = self.actions.closest(clause)?;
-        let mut segment = self.segment_from(&found, format!("he {}", found.verb), clause);
-        segment.detail.warnings.push(format!(
+        let warning = format!(
             "\"{word}\" names no action in the set; planned as {}, the closest",
             found.name
-        ));
-        Some(segment)
+        );
+        Some(self.stand_in(&found, clause, warning))
+    }
+
+    /// The segment of an action planned in place of the one a clause asks
+    /// for, with the warning that says so.
+    fn stand_in(&self, found: &ActionMatch, clause: &str, warning: String) -> Segment {
+        let mut segment = self.segment_from(found, format!("he {}", found.verb), clause);
+        segment.detail.warnings.push(warning);
+        segment
     }
 
     /// The plan for a text, without any model: every clause that names a
