@@ -29,12 +29,17 @@ const DESCRIPTIONS: [(&str, &str); 11] = [
     ("kick", "he kicks"),
 ];
 
-#[test]
-fn bandai_clips_rank_their_own_description_first() {
-    let Some(dir) = bandai_dir() else { return };
+/// What share of the covered takes rank their own description first, and
+/// how many walk-left/right takes tell left from right: (first, clips,
+/// sides right, sides).
+fn rank_own_description_first(
+    dir: &std::path::Path,
+    settings: &TextSettings,
+    cache: &str,
+) -> (usize, usize, usize, usize) {
     // Read as recorded: every take faces the capture's forward at the start,
     // so walking left is walking toward the capture's left.
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .expect("folder")
         .map(|e| e.expect("entry").path())
         .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
@@ -48,11 +53,11 @@ fn bandai_clips_rank_their_own_description_first() {
             (name, motion.resample(TOOL_FPS))
         })
         .collect();
-    let text = encoder_from_settings(&TextSettings::default(), ActionSet::builtin()).expect("text");
-    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("semantic-encoder");
+    let text = encoder_from_settings(settings, ActionSet::builtin()).expect("text");
+    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(cache);
     let scorer: Arc<dyn SemanticScorer> = scorer_from_settings(
         &SemanticSettings::default(),
-        &TextSettings::default(),
+        settings,
         text,
         &Library::builtin(),
         Some(&cache),
@@ -91,15 +96,44 @@ fn bandai_clips_rank_their_own_description_first() {
     }
     let share = first as f32 / clips.max(1) as f32;
     println!(
-        "Bandai clips ranking their own description first among {}: {first}/{clips} ({:.1}%, chance {:.1}%); per label (clips, first): {per_label:?}; walk-left vs walk-right told apart in {sides_right}/{sides}",
+        "text encoder {:?}: Bandai clips ranking their own description first among {}: {first}/{clips} ({:.1}%, chance {:.1}%); per label (clips, first): {per_label:?}; walk-left vs walk-right told apart in {sides_right}/{sides}",
+        settings.encoder,
         DESCRIPTIONS.len(),
         share * 100.0,
         100.0 / DESCRIPTIONS.len() as f32
     );
+    (first, clips, sides_right, sides)
+}
+
+#[test]
+fn bandai_clips_rank_their_own_description_first() {
+    let Some(dir) = bandai_dir() else { return };
+    let (first, clips, sides_right, sides) =
+        rank_own_description_first(&dir, &TextSettings::default(), "semantic-encoder");
+    let share = first as f32 / clips.max(1) as f32;
     assert!(clips >= 150, "only {clips} covered clips");
     assert!(share >= 0.35, "{share}");
     assert!(
         sides >= 20 && sides_right as f32 >= 0.9 * sides as f32,
         "{sides_right}/{sides}"
     );
+}
+
+/// The same measure with all-MiniLM-L6-v2 as the text side: the scorer is
+/// trained against its embeddings instead of the built-in encoder's.
+#[test]
+fn bandai_clips_rank_their_own_description_first_with_minilm() {
+    let Some(dir) = bandai_dir() else { return };
+    let Some(home) = crate::common::minilm::install_home("bandai-minilm-home") else {
+        return;
+    };
+    let settings = TextSettings {
+        encoder: icmpg::text::EncoderKind::Folder(crate::common::minilm::model_dir(&home)),
+        ..TextSettings::default()
+    };
+    let (first, clips, _, _) =
+        rank_own_description_first(&dir, &settings, "semantic-encoder-minilm");
+    assert!(clips >= 150, "only {clips} covered clips");
+    // Above chance (one in eleven) by a clear margin.
+    assert!(first * DESCRIPTIONS.len() >= 2 * clips, "{first}/{clips}");
 }
