@@ -8,6 +8,7 @@ pub mod npz;
 pub mod paths;
 pub mod retarget;
 pub mod rig;
+pub mod sealed;
 
 pub use export::ExportSettings;
 

@@ -6,6 +6,7 @@ use super::SemanticError;
 use super::encoder::MotionEncoder;
 use super::features::WINDOW_DIM;
 use super::train::{self, TrainingSet, description};
+use crate::io::sealed;
 use crate::library::Clip;
 use crate::text::TextEncoder;
 use sha2::{Digest, Sha256};
@@ -13,7 +14,6 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"ICMPGME\x01";
 const HEADER: usize = MAGIC.len() + 4 * 3;
-const CHECKSUM: usize = 32;
 
 /// The encoder of the library given by its content hash and clips, from the
 /// cache in `dir` when it holds one, else trained and stored there (`None`:
@@ -85,39 +85,23 @@ fn to_bytes(model: &MotionEncoder) -> Vec<u8> {
     let mut out = Vec::new();
     out.extend_from_slice(MAGIC);
     for n in [WINDOW_DIM, model.hidden, model.out] {
-        out.extend_from_slice(&(n as u32).to_le_bytes());
+        sealed::put_u32(&mut out, n);
     }
     for part in model.params() {
-        for x in part {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
+        sealed::put_f32s(&mut out, part);
     }
-    let sum = Sha256::digest(&out);
-    out.extend_from_slice(&sum);
-    out
+    sealed::seal(out)
 }
 
 fn from_bytes(bytes: &[u8]) -> Option<MotionEncoder> {
-    if bytes.len() < HEADER + CHECKSUM || &bytes[..MAGIC.len()] != MAGIC {
-        return None;
-    }
-    let (body, sum) = bytes.split_at(bytes.len() - CHECKSUM);
-    if Sha256::digest(body).as_slice() != sum {
-        return None;
-    }
-    let word = |i: usize| {
-        let at = MAGIC.len() + 4 * i;
-        u32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]) as usize
-    };
-    let (dim, hidden, out) = (word(0), word(1), word(2));
+    let body = sealed::unseal(bytes)?.strip_prefix(MAGIC)?;
+    let word = |i: usize| sealed::u32_at(body, 4 * i);
+    let (dim, hidden, out) = (word(0)?, word(1)?, word(2)?);
     if dim != WINDOW_DIM || hidden == 0 || out == 0 {
         return None;
     }
     let sizes = [dim, dim, hidden * dim, hidden, out * hidden, out];
-    let floats: Vec<f32> = body[HEADER..]
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
+    let floats = sealed::f32s(body.get(HEADER - MAGIC.len()..)?)?;
     if floats.len() != sizes.iter().sum::<usize>() || !floats.iter().all(|x| x.is_finite()) {
         return None;
     }

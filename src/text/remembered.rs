@@ -4,13 +4,13 @@
 //! the encoder's fingerprint; one that does not read back exactly is ignored
 //! and written anew.
 use super::TextEncoder;
+use crate::io::sealed;
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 const MAGIC: &[u8; 8] = b"ICMPGTE\x01";
-const CHECKSUM: usize = 32;
 
 /// An encoder whose embeddings are read from and saved to a file.
 pub struct RememberedEncoder {
@@ -154,49 +154,34 @@ fn to_bytes(embeddings: &HashMap<String, Vec<f32>>, dim: usize) -> Vec<u8> {
     texts.sort();
     let mut out = Vec::new();
     out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&(dim as u32).to_le_bytes());
-    out.extend_from_slice(&(texts.len() as u32).to_le_bytes());
+    sealed::put_u32(&mut out, dim);
+    sealed::put_u32(&mut out, texts.len());
     for text in texts {
-        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+        sealed::put_u32(&mut out, text.len());
         out.extend_from_slice(text.as_bytes());
-        for x in &embeddings[text] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
+        sealed::put_f32s(&mut out, &embeddings[text]);
     }
-    let sum = Sha256::digest(&out);
-    out.extend_from_slice(&sum);
-    out
+    sealed::seal(out)
 }
 
 fn from_bytes(bytes: &[u8], dim: usize) -> Option<HashMap<String, Vec<f32>>> {
-    let body = bytes.get(..bytes.len().checked_sub(CHECKSUM)?)?;
-    if Sha256::digest(body).as_slice() != &bytes[body.len()..] {
-        return None;
-    }
-    let mut at = 0;
+    let body = sealed::unseal(bytes)?.strip_prefix(MAGIC)?;
+    let mut at: usize = 0;
     let mut take = |n: usize| {
-        let slice = body.get(at..at + n)?;
+        let slice = body.get(at..at.checked_add(n)?)?;
         at += n;
         Some(slice)
     };
-    if take(MAGIC.len())? != MAGIC {
+    let int = |bytes: &[u8]| sealed::u32_at(bytes, 0);
+    if int(take(4)?)? != dim {
         return None;
     }
-    let mut int =
-        || -> Option<usize> { Some(u32::from_le_bytes(take(4)?.try_into().ok()?) as usize) };
-    if int()? != dim {
-        return None;
-    }
-    let count = int()?;
+    let count = int(take(4)?)?;
     let mut out = HashMap::with_capacity(count.min(1 << 16));
     for _ in 0..count {
-        let len = u32::from_le_bytes(take(4)?.try_into().ok()?) as usize;
+        let len = int(take(4)?)?;
         let text = std::str::from_utf8(take(len)?).ok()?.to_string();
-        let v = take(dim * 4)?
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        out.insert(text, v);
+        out.insert(text, sealed::f32s(take(dim * 4)?)?);
     }
     (at == body.len()).then_some(out)
 }

@@ -4,6 +4,7 @@
 
 use super::features::WINDOW_DIM;
 use super::{Codebook, CodebookSettings, TokensError};
+use crate::io::sealed;
 use crate::library::Library;
 use crate::motion::Motion;
 use sha2::{Digest, Sha256};
@@ -11,7 +12,6 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"ICMPGCB\x02";
 const HEADER: usize = MAGIC.len() + 4 * 3;
-const CHECKSUM: usize = 32;
 
 /// The codebook of `library` under `settings`, from the user cache dir when
 /// it holds one, else trained and stored there. Without a cache dir (no home
@@ -65,40 +65,23 @@ pub fn cache_path(dir: &Path, library_hash: &str, settings: &CodebookSettings) -
 
 fn to_bytes(book: &Codebook) -> Vec<u8> {
     let centroids = book.centroids();
-    let mut out = Vec::with_capacity(HEADER + centroids.len() * 4 + CHECKSUM);
+    let mut out = Vec::with_capacity(HEADER + centroids.len() * 4 + 32);
     out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&(book.size() as u32).to_le_bytes());
-    out.extend_from_slice(&(WINDOW_DIM as u32).to_le_bytes());
-    out.extend_from_slice(&(book.blend_frames() as u32).to_le_bytes());
-    for x in centroids {
-        out.extend_from_slice(&x.to_le_bytes());
+    for n in [book.size(), WINDOW_DIM, book.blend_frames()] {
+        sealed::put_u32(&mut out, n);
     }
-    let sum = Sha256::digest(&out);
-    out.extend_from_slice(&sum);
-    out
+    sealed::put_f32s(&mut out, centroids);
+    sealed::seal(out)
 }
 
 fn from_bytes(bytes: &[u8]) -> Option<Codebook> {
-    if bytes.len() < HEADER + CHECKSUM || &bytes[..MAGIC.len()] != MAGIC {
+    let body = sealed::unseal(bytes)?.strip_prefix(MAGIC)?;
+    let word = |i: usize| sealed::u32_at(body, 4 * i);
+    let (size, dim, blend) = (word(0)?, word(1)?, word(2)?);
+    let centroids = sealed::f32s(body.get(HEADER - MAGIC.len()..)?)?;
+    if dim != WINDOW_DIM || size == 0 || centroids.len() != size * dim {
         return None;
     }
-    let (body, sum) = bytes.split_at(bytes.len() - CHECKSUM);
-    if Sha256::digest(body).as_slice() != sum {
-        return None;
-    }
-    let word = |i: usize| {
-        let at = MAGIC.len() + 4 * i;
-        u32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]) as usize
-    };
-    let (size, dim, blend) = (word(0), word(1), word(2));
-    let data = &body[HEADER..];
-    if dim != WINDOW_DIM || size == 0 || data.len() != size * dim * 4 {
-        return None;
-    }
-    let centroids: Vec<f32> = data
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
     if !centroids.iter().all(|x| x.is_finite()) {
         return None;
     }
