@@ -1,6 +1,7 @@
 //! A long `generate` killed with SIGKILL at ten step counts resumes with
 //! `--resume` every time and ends with the motion of the run never killed.
 
+use crate::common::ok;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -11,15 +12,6 @@ const SEED: &str = "11";
 
 fn icmpg(home: &Path) -> Command {
     crate::common::command(home)
-}
-
-fn ok(out: Output) -> Output {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
 }
 
 /// Tokens of the `--json` report and the exported BVH's text.

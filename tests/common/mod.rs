@@ -44,6 +44,16 @@ pub fn icmpg(home: &Path, args: &[&str]) -> Output {
     command(home).args(args).output().expect("the binary runs")
 }
 
+/// `out` when the run succeeded; otherwise the test fails with its stderr.
+pub fn ok(out: Output) -> Output {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A fresh ICMPG_HOME, removed when dropped.
 pub fn temp_home() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")

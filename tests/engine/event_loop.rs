@@ -1,9 +1,10 @@
 //! The engine on the real parts (offline planner and generator, built-in
 //! scorer, rapier3d): runs, commands while running, saving and resuming.
 
+use crate::collect;
 use icmpg::config::Config;
 use icmpg::mpg::session::{load_in, new_session};
-use icmpg::mpg::{Command, Engine, EngineHandle, Event, MpgSettings, Parts, SaveTo, Session};
+use icmpg::mpg::{Command, Engine, Event, MpgSettings, Parts, SaveTo, Session};
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
@@ -24,29 +25,6 @@ fn fresh(prompt: &str, seed: u64) -> Session {
         ..MpgSettings::default()
     };
     new_session(prompt, settings, parts().backends())
-}
-
-/// Every event until the run settles (finished, failed, cancelled) or ends.
-async fn collect(handle: &mut EngineHandle) -> Vec<Event> {
-    let mut events = Vec::new();
-    loop {
-        let next = tokio::time::timeout(Duration::from_secs(120), handle.events.recv())
-            .await
-            .expect("the engine went quiet for two minutes");
-        match next {
-            Some(e) => {
-                let settled = matches!(
-                    e,
-                    Event::Finished { .. } | Event::Failed(_) | Event::Cancelled
-                );
-                events.push(e);
-                if settled {
-                    return events;
-                }
-            }
-            None => return events,
-        }
-    }
 }
 
 fn finished(events: &[Event]) -> &Session {

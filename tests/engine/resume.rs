@@ -7,30 +7,10 @@ use icmpg::mpg::session::new_session;
 use icmpg::mpg::{Engine, Event, MpgSettings, Parts, SaveTo, SegmentStatus, Session};
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Duration;
 
 /// Every event until the run settles.
 async fn run(parts: Arc<Parts>, session: Session, resume: bool) -> Vec<Event> {
-    let mut h = Engine::run(parts, session, resume, SaveTo::Nowhere);
-    let mut events = Vec::new();
-    loop {
-        let next = tokio::time::timeout(Duration::from_secs(120), h.events.recv())
-            .await
-            .expect("the engine went quiet for two minutes");
-        match next {
-            Some(e) => {
-                let settled = matches!(
-                    e,
-                    Event::Finished { .. } | Event::Failed(_) | Event::Cancelled
-                );
-                events.push(e);
-                if settled {
-                    return events;
-                }
-            }
-            None => return events,
-        }
-    }
+    crate::collect(&mut Engine::run(parts, session, resume, SaveTo::Nowhere)).await
 }
 
 fn finished(events: &[Event]) -> Session {

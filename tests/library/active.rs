@@ -1,6 +1,7 @@
 //! The active library drives the loop: the real Bandai clips imported as
 //! `studio` make the codebook, demonstrations and actions of `generate`.
 
+use crate::common::ok;
 use glam::{Quat, Vec3};
 use icmpg::library::store::load_library_in;
 use icmpg::motion::{Motion, heading};
@@ -11,15 +12,6 @@ use std::sync::OnceLock;
 
 fn icmpg(home: &Path, args: &[&str]) -> Output {
     crate::common::icmpg(home, args)
-}
-
-fn ok(out: Output) -> Output {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
 }
 
 fn json(out: &Output) -> Value {

@@ -1,6 +1,7 @@
 //! The balance feedback on the leg targets: with it the legs, not the pelvis
 //! assist, hold the body up on the fixed walk, and standing stays clean.
 
+use crate::mean;
 use icmpg::motion::Motion;
 use icmpg::physics::{PhysicsSettings, Rollout, Simulator, gait};
 
@@ -9,15 +10,7 @@ fn roll(balance: f32, m: &Motion) -> Rollout {
         balance,
         ..PhysicsSettings::default()
     });
-    let start = sim.initial_state(m.root[0], &m.rotations[0]);
-    match sim.rollout(&start, m) {
-        Ok(r) => r,
-        Err(e) => panic!("rollout rejected: {e}"),
-    }
-}
-
-fn mean(v: &[f32]) -> f32 {
-    v.iter().sum::<f32>() / v.len().max(1) as f32
+    crate::roll(&sim, m)
 }
 
 #[test]

@@ -6,3 +6,19 @@ mod balance;
 mod candidates;
 mod mocap;
 mod tracking;
+
+use icmpg::motion::Motion;
+use icmpg::physics::{Rollout, Simulator};
+
+/// `m` tracked from its own first frame; a rejected rollout fails the test.
+fn roll(sim: &Simulator, m: &Motion) -> Rollout {
+    let start = sim.initial_state(m.root[0], &m.rotations[0]);
+    match sim.rollout(&start, m) {
+        Ok(r) => r,
+        Err(e) => panic!("rollout rejected: {e}"),
+    }
+}
+
+fn mean(v: &[f32]) -> f32 {
+    v.iter().sum::<f32>() / v.len().max(1) as f32
+}

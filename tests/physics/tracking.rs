@@ -8,19 +8,9 @@ use icmpg::physics::{
 };
 use icmpg::tokens::FRAMES_PER_TOKEN;
 
+use crate::{mean, roll};
+
 const GAMMA: f32 = 0.95;
-
-fn roll(sim: &Simulator, m: &Motion) -> Rollout {
-    let start = sim.initial_state(m.root[0], &m.rotations[0]);
-    match sim.rollout(&start, m) {
-        Ok(r) => r,
-        Err(e) => panic!("rollout rejected: {e}"),
-    }
-}
-
-fn mean(v: &[f32]) -> f32 {
-    v.iter().sum::<f32>() / v.len().max(1) as f32
-}
 
 /// R_phy over the whole clip, one token at a time.
 fn clip_r_phy(r: &Rollout) -> f32 {

@@ -22,24 +22,7 @@ fn prompt_to_run_accept_export_and_quit() {
         )
     };
     let command = launch("icmpg-exited");
-    let started = tmux.run(&[
-        "new-session",
-        "-d",
-        "-s",
-        "e2e",
-        "-x",
-        "160",
-        "-y",
-        "48",
-        "-c",
-        &work.path().display().to_string(),
-        &command,
-    ]);
-    assert!(
-        started.status.success(),
-        "tmux new-session: {}",
-        String::from_utf8_lossy(&started.stderr)
-    );
+    tmux.start(&command, Some(work.path()));
 
     // The empty screen says what to do and where help is.
     let screen = tmux.wait_for("Type what the body should do", Duration::from_secs(20));

@@ -16,22 +16,7 @@ fn a_prompt_typed_50_ms_after_launch_lands_in_the_editor_in_order() {
         shell_quote(home.path()),
         shell_quote(Path::new(crate::common::BIN))
     );
-    let started = tmux.run(&[
-        "new-session",
-        "-d",
-        "-s",
-        "e2e",
-        "-x",
-        "160",
-        "-y",
-        "48",
-        &command,
-    ]);
-    assert!(
-        started.status.success(),
-        "tmux new-session: {}",
-        String::from_utf8_lossy(&started.stderr)
-    );
+    tmux.start(&command, None);
     // Before the first frame is likely drawn: these keys wait in the
     // terminal and must come out in the editor, none lost, none reordered.
     std::thread::sleep(Duration::from_millis(50));

@@ -227,8 +227,8 @@ pub fn session() -> Session {
     }
 }
 
-/// The screen's cells, colours included.
-pub fn render_buffer(state: &State, width: u16, height: u16) -> ratatui::buffer::Buffer {
+/// A test terminal of `width` x `height` with `state` drawn on it.
+fn drawn(state: &State, width: u16, height: u16) -> Terminal<TestBackend> {
     let theme = Theme::default();
     let keymap = Keymap::default();
     let mut terminal = Terminal::new(TestBackend::new(width, height)).expect("test backend");
@@ -245,25 +245,14 @@ pub fn render_buffer(state: &State, width: u16, height: u16) -> ratatui::buffer:
             )
         })
         .expect("draw");
-    terminal.backend().buffer().clone()
+    terminal
+}
+
+/// The screen's cells, colours included.
+pub fn render_buffer(state: &State, width: u16, height: u16) -> ratatui::buffer::Buffer {
+    drawn(state, width, height).backend().buffer().clone()
 }
 
 pub fn render(state: &State, width: u16, height: u16) -> String {
-    let theme = Theme::default();
-    let keymap = Keymap::default();
-    let mut terminal = Terminal::new(TestBackend::new(width, height)).expect("test backend");
-    terminal
-        .draw(|frame| {
-            draw(
-                &ViewContext {
-                    state,
-                    theme: &theme,
-                    keymap: &keymap,
-                    picker: None,
-                },
-                frame,
-            )
-        })
-        .expect("draw");
-    terminal.backend().to_string()
+    drawn(state, width, height).backend().to_string()
 }

@@ -27,6 +27,23 @@ impl Tmux {
             .expect("tmux runs")
     }
 
+    /// Starts `command` in a detached 160x48 pane, in `cwd` when given;
+    /// fails the test when tmux cannot.
+    pub fn start(&self, command: &str, cwd: Option<&Path>) {
+        let cwd = cwd.map(|d| d.display().to_string());
+        let mut args = vec!["new-session", "-d", "-s", "e2e", "-x", "160", "-y", "48"];
+        if let Some(dir) = &cwd {
+            args.extend(["-c", dir.as_str()]);
+        }
+        args.push(command);
+        let started = self.run(&args);
+        assert!(
+            started.status.success(),
+            "tmux new-session: {}",
+            String::from_utf8_lossy(&started.stderr)
+        );
+    }
+
     pub fn screen(&self) -> String {
         String::from_utf8_lossy(&self.run(&["capture-pane", "-p", "-t", "e2e"]).stdout).into_owned()
     }

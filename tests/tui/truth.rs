@@ -266,13 +266,7 @@ fn candidates_show_the_fall_flag_and_the_reject_reason() {
     }
     state.focus = Panel::Candidates;
     let screen = render(&state, 160, 48);
-    let row = |n: &str| {
-        screen
-            .lines()
-            .find(|l| l.contains(n))
-            .unwrap_or_else(|| panic!("row {n}:\n{screen}"))
-            .to_string()
-    };
+    let row = |n: &str| row_with(&screen, n);
     assert!(row("  9 mt141").contains("fell"), "{}", row("  9 mt141"));
     assert!(row("the rollout exploded").contains("10"));
 }
@@ -296,13 +290,7 @@ fn the_segment_row_shows_the_planners_side_count_transition_and_warnings() {
         }),
     );
     let screen = render(&state, 160, 48);
-    let row = |n: &str| {
-        screen
-            .lines()
-            .find(|l| l.contains(n))
-            .unwrap_or_else(|| panic!("row {n}:\n{screen}"))
-            .to_string()
-    };
+    let row = |n: &str| row_with(&screen, n);
     assert!(row("he stands up").contains("↳"), "{}", row("he stands up"));
     assert!(row("he stands up").contains("transition"));
     let waves = row("he waves");
@@ -397,4 +385,13 @@ fn opening_a_session_during_a_run_asks_first_and_unreadable_files_are_listed() {
     update(&mut state, Action::Cancel);
     assert!(matches!(state.overlay, Overlay::None));
     assert_eq!(state.segments[0].segment.status, SegmentStatus::Done);
+}
+
+/// The first line of `screen` that holds `text`; the test fails without one.
+fn row_with(screen: &str, text: &str) -> String {
+    screen
+        .lines()
+        .find(|l| l.contains(text))
+        .unwrap_or_else(|| panic!("row {text}:\n{screen}"))
+        .to_string()
 }

@@ -257,16 +257,19 @@ fn selection_is_the_argmax_of_r_phy_plus_beta_r_sem_within_the_top_k() {
     assert!((seven.r_total - (0.7 + 0.9)).abs() < 1e-6);
 }
 
+/// One 32-frame kick segment, re-triggered below R_sem 0.4.
+fn kick_with_epsilon_0_4() -> (Machine, World) {
+    let settings = MpgSettings {
+        epsilon: 0.4,
+        ..MpgSettings::default()
+    };
+    let m = Machine::new(session("kick", settings));
+    (m, World::new(vec![seg("he kicks", 32)]))
+}
+
 #[test]
 fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
-    let mut m = Machine::new(session(
-        "kick",
-        MpgSettings {
-            epsilon: 0.4,
-            ..MpgSettings::default()
-        },
-    ));
-    let mut w = World::new(vec![seg("he kicks", 32)]);
+    let (mut m, mut w) = kick_with_epsilon_0_4();
     let mut calls = 0;
     // Every attempt is below epsilon; the second attempt is the best.
     w.sem = Box::new(move |_| {
@@ -289,14 +292,7 @@ fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
 
 #[test]
 fn a_retrigger_that_succeeds_is_not_flagged() {
-    let mut m = Machine::new(session(
-        "kick",
-        MpgSettings {
-            epsilon: 0.4,
-            ..MpgSettings::default()
-        },
-    ));
-    let mut w = World::new(vec![seg("he kicks", 32)]);
+    let (mut m, mut w) = kick_with_epsilon_0_4();
     let mut calls = 0;
     w.sem = Box::new(move |_| {
         calls += 1;
