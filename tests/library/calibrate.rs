@@ -1,8 +1,9 @@
 //! The built-in library held against real mocap: `icmpg library calibrate`
 //! over the Bandai Namco clips finds the built-in gaits and gestures inside
-//! the range real people span. (Its one kick is a head-high stepping kick,
-//! one actor's take, so the built-in kick is reported but not held to it;
-//! it has no side steps: its walk-left and walk-right face the way they go.)
+//! the range real people span. (Its one kick take is one actor's, so the
+//! range is widened by a quarter of it; it has no side steps: its walk-left
+//! and walk-right face the way they go, so the built-in side step has no
+//! counterpart.)
 
 #[test]
 fn built_in_gaits_and_gestures_lie_inside_the_real_range() {
@@ -31,6 +32,7 @@ fn built_in_gaits_and_gestures_lie_inside_the_real_range() {
         "wave",
         "bow",
         "punch",
+        "kick",
     ] {
         let Some(action) = actions.iter().find(|a| a["action"] == expected) else {
             panic!("no real counterpart matched to {expected}: {report:#}");

@@ -3,7 +3,7 @@
 //! swings between plants; the pelvis is kept within reach of both feet.
 
 use super::pose::{
-    Arm, Body, Foot, LEFT, ankle_height, lerp, outward, smooth, standing_height, window,
+    Arm, Body, Foot, LEFT, ankle_height, bump, lerp, outward, smooth, standing_height, window,
 };
 use super::steps::{FootTrack, Plant};
 use super::{Spec, keyed, reps, stand};
@@ -191,33 +191,101 @@ fn crouch(spec: &Spec) -> Motion {
     })
 }
 
+/// A kick from a stance, as people kick: the kicking foot steps back, swings
+/// through a chamber up to the strike and lands ahead, and the standing foot
+/// steps up beside it, so each kick ends a step forward of where it began.
 fn kick(spec: &Spec) -> Motion {
     let (a, e, n, s) = (spec.amp(), spec.energy(), spec.count(), spec.side());
-    let home = Body::standing(Vec3::ZERO, 0.0).feet[s].ankle;
+    let o = 1 - s;
+    let standing = Body::standing(Vec3::ZERO, 0.0);
+    let (home, other) = (standing.feet[s].ankle, standing.feet[o].ankle);
+    let advance = 0.35 * a;
+    let stance = Vec3::new(home.x, home.y, home.z - 0.3 * a);
+    let per = spec.duration() / n as f32;
+    let plant = |start, end, ankle: Vec3| Plant {
+        start,
+        end,
+        spot: ankle,
+        heading: 0.0,
+        pitch: 0.0,
+    };
+    let forward = |k: usize| Vec3::Z * advance * k as f32;
+    let kicking: Vec<FootTrack> = (0..n)
+        .map(|k| {
+            let t = |f: f32| (k as f32 + f) * per;
+            FootTrack::new(
+                vec![
+                    plant(f32::NEG_INFINITY, t(0.08), home + forward(k)),
+                    plant(t(0.18), t(0.26), stance + forward(k)),
+                    plant(t(0.78), f32::INFINITY, home + forward(k + 1)),
+                ],
+                0.06,
+            )
+        })
+        .collect();
+    let standing_foot: Vec<FootTrack> = (0..n)
+        .map(|k| {
+            let t = |f: f32| (k as f32 + f) * per;
+            FootTrack::new(
+                vec![
+                    plant(f32::NEG_INFINITY, t(0.8), other + forward(k)),
+                    plant(t(0.95), f32::INFINITY, other + forward(k + 1)),
+                ],
+                0.06,
+            )
+        })
+        .collect();
     let x = home.x;
-    let path = [
-        (0.0, home),
-        (0.2, home),
-        (0.38, Vec3::new(x, 0.42, 0.12)),
-        (0.52, Vec3::new(x * 0.6, 0.55 + 0.25 * a, 0.55 + 0.1 * a)),
-        (0.66, Vec3::new(x, 0.42, 0.12)),
-        (0.86, home),
-    ];
-    stand(spec, |u, _, b| {
-        let (_, p) = reps(u, n);
-        let lift = window(p, 0.15, 0.3, 0.8, 0.9);
-        let snap = window(p, 0.38, 0.5, 0.55, 0.66);
-        b.feet[s] = Foot {
-            ankle: keyed(&path, p),
-            rotation: Quat::from_rotation_x(0.6 * snap),
-        }
-        .above_floor();
-        b.pelvis.x = -0.07 * outward(s) * window(p, 0.0, 0.2, 0.86, 1.0);
-        b.pelvis_tilt.bend = -0.15 * snap * e;
-        b.spine.bend = -0.1 * snap;
-        b.knee_pole[s] = Vec3::new(0.0, 0.6 * lift, 1.0);
-        b.arms[s] = Arm::angles(-0.3 * snap * e, 0.35 * lift, 0.9 * lift);
-        b.arms[1 - s] = Arm::angles(0.6 * snap * e, 0.35 * lift, 0.9 * lift);
+    let strike = Vec3::new(0.2 * x, 0.8 + 0.6 * a, 0.65 + 0.25 * a);
+    stand(spec, |u, t, b| {
+        let (k, p) = reps(u, n);
+        let base = forward(k);
+        b.feet[o] = standing_foot[k].at(t);
+        b.feet[s] = if (0.26..0.78).contains(&p) {
+            let arc = [
+                (0.0, stance),
+                (0.25, Vec3::new(2.4 * x, 0.42, 0.0)),
+                (0.5, strike),
+                (0.72, Vec3::new(0.8 * x, 0.45, 0.1)),
+                (1.0, home + Vec3::Z * advance),
+            ];
+            let q = (p - 0.26) / 0.52;
+            Foot {
+                ankle: base + keyed(&arc, q),
+                rotation: Quat::from_rotation_x(0.7 * bump(q)),
+            }
+            .above_floor()
+        } else {
+            kicking[k].at(t)
+        };
+        let guard = window(p, 0.0, 0.15, 0.9, 1.0);
+        let snap = window(p, 0.44, 0.54, 0.58, 0.68);
+        let lift = window(p, 0.26, 0.4, 0.68, 0.78);
+        let z = keyed(
+            &[
+                (0.08, Vec3::ZERO),
+                (0.26, Vec3::Z * -0.12 * a),
+                (0.5, Vec3::Z * 0.02),
+                (0.8, Vec3::Z * 0.6 * advance),
+                (0.97, Vec3::Z * advance),
+            ],
+            p,
+        );
+        b.pelvis.z = base.z + z.z;
+        b.pelvis.x = -0.08 * outward(s) * lift;
+        b.pelvis.y = standing_height() - 0.03 * guard;
+        b.pelvis_tilt.bend = -(0.3 + 0.1 * a) * snap * e;
+        b.spine.bend = 0.1 * guard - 0.15 * snap;
+        b.spine.turn = 0.2 * outward(s) * (guard - snap);
+        // The knee bends in the leg's swing plane, on its front-upper side: a
+        // fixed pole would lie along the leg at some point of the arc and
+        // twist the thigh about it.
+        let reach = b.feet[s].ankle - b.pelvis;
+        let along = glam::Vec2::new(reach.y, reach.z).normalize_or(glam::Vec2::NEG_X);
+        b.knee_pole[s] = Vec3::new(0.0, along.y, -along.x);
+        let on_guard = Arm::angles(0.5 * guard, 0.25, 1.9 * guard);
+        b.arms[s] = on_guard;
+        b.arms[o] = Arm::angles(0.5 * guard + 0.4 * snap * e, 0.25 + 0.3 * snap, 1.9 * guard);
     })
 }
 
