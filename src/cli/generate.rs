@@ -8,7 +8,7 @@ use icmpg::io::ExportSettings;
 pub use icmpg::io::export::Format;
 use icmpg::io::rig::{RestPose, Rig};
 use icmpg::mpg::driver::SaveTo;
-use icmpg::mpg::headless::{Outcome, run_to_end};
+use icmpg::mpg::headless::{Drift, Outcome, run_to_end};
 use icmpg::mpg::{Event, MpgSettings, session};
 use icmpg::physics::KinematicMetrics;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -164,6 +164,8 @@ pub struct Report {
     pub r_sem: f32,
     pub success: bool,
     pub phys_err_mm: KinematicMetrics,
+    /// How far the simulated body ended from the motion's root, metres.
+    pub drift_m: Drift,
     pub elapsed_ms: f64,
     pub settings: MpgSettings,
     pub warnings: Vec<String>,
@@ -193,6 +195,7 @@ impl Report {
             r_sem: outcome.summary.r_sem,
             success: outcome.summary.success,
             phys_err_mm: outcome.metrics,
+            drift_m: outcome.drift,
             elapsed_ms: outcome.elapsed.as_secs_f64() * 1000.0,
             settings: s.settings.clone(),
             // The plan's approximations first, then what the run met.
@@ -232,6 +235,7 @@ pub fn write_output(path: &Path, outcome: &Outcome, export: &ExportSettings) -> 
     let extras = icmpg::io::npz::NpzExtras {
         text: Some(outcome.session.prompt.clone()),
         tokens: Some(outcome.session.tokens()),
+        props: outcome.session.props(),
     };
     let report = match Format::of(path)? {
         Format::Json => Some(serde_json::to_value(Report::new(outcome))?),

@@ -188,15 +188,23 @@ pub fn export(
     let motion = prepare(motion, opts)?;
     let gltf = GltfOptions { mesh: opts.mesh };
     match format {
-        Format::Bvh => write_bvh(
-            path,
-            &motion,
-            &BvhWriteOptions {
-                units: opts.bvh_units,
-                rig: opts.rig,
-                rest: opts.rest,
-            },
-        )?,
+        Format::Bvh => {
+            write_bvh(
+                path,
+                &motion,
+                &BvhWriteOptions {
+                    units: opts.bvh_units,
+                    rig: opts.rig,
+                    rest: opts.rest,
+                },
+            )?;
+            // BVH holds a skeleton only: the props go beside it.
+            if !extras.props.is_empty() {
+                // Props always serialise.
+                let bytes = serde_json::to_vec_pretty(&extras.props).unwrap_or_default();
+                write_atomic(&props_path(path), &bytes)?;
+            }
+        }
         Format::Npz => write_npz(path, &motion, extras)?,
         Format::Glb => write_atomic(
             path,
@@ -209,6 +217,11 @@ pub fn export(
         Format::Json => {}
     }
     Ok(())
+}
+
+/// Where a BVH export's props go: `<name>.props.json` beside it.
+pub fn props_path(bvh: &Path) -> PathBuf {
+    bvh.with_extension("props.json")
 }
 
 #[cfg(test)]

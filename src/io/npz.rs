@@ -6,6 +6,7 @@
 //! `trans` on the tool's skeleton gives `joints`.
 
 use super::{IoError, atomic::write_atomic};
+use crate::llm::Prop;
 use crate::motion::{JOINTS, JointPositions, Motion, Pose};
 use glam::{Quat, Vec3};
 use npyz::WriterBuilder;
@@ -24,6 +25,8 @@ const SMPL_NEUTRAL_PELVIS: Vec3 = Vec3::new(0.0018, -0.2233, 0.0282);
 pub struct NpzExtras {
     pub text: Option<String>,
     pub tokens: Option<Vec<u16>>,
+    /// The seats and boxes the motion uses (also written beside a BVH).
+    pub props: Vec<Prop>,
 }
 
 fn format_err(path: &Path, message: impl Into<String>) -> IoError {
@@ -35,7 +38,9 @@ fn format_err(path: &Path, message: impl Into<String>) -> IoError {
 
 /// The export as NPZ bytes: `joints` (T,22,3) f32, `poses` (T,66) f32 axis-angle,
 /// `trans` (T,3) f32, `mocap_framerate` f64, `betas` (10,) f32 zeros, `gender`
-/// "neutral", and `text` / `tokens` (u16) when known.
+/// "neutral", `text` / `tokens` (u16) when known, and for the props the
+/// motion uses `props` (N,6) f32 (box centre x y z, then full size x y z,
+/// metres, Y-up) with `prop_kinds` (N,) str ("seat", "box", "wall").
 pub fn to_npz_bytes(motion: &Motion, extras: &NpzExtras) -> std::io::Result<Vec<u8>> {
     let t = motion.len() as u64;
     let joints: Vec<f32> = motion
@@ -76,6 +81,17 @@ pub fn to_npz_bytes(motion: &Motion, extras: &NpzExtras) -> std::io::Result<Vec<
     if let Some(tokens) = &extras.tokens {
         write_array(&mut zip, "tokens", &[tokens.len() as u64], tokens, opts())?;
     }
+    if !extras.props.is_empty() {
+        let n = extras.props.len() as u64;
+        let boxes: Vec<f32> = extras
+            .props
+            .iter()
+            .flat_map(|p| p.position.into_iter().chain(p.size))
+            .collect();
+        write_array(&mut zip, "props", &[n, 6], &boxes, opts())?;
+        let kinds: Vec<&str> = extras.props.iter().map(|p| p.kind.name()).collect();
+        write_strings(&mut zip, "prop_kinds", &kinds, opts())?;
+    }
     let cursor = zip.zip_writer().finish().map_err(std::io::Error::other)?;
     Ok(cursor.into_inner())
 }
@@ -104,8 +120,33 @@ fn write_string(
     value: &str,
     opts: npyz::zip::write::FileOptions,
 ) -> std::io::Result<()> {
-    // numpy's own choice for a str: fixed-width UTF-32, as many code points as it has.
-    let chars = value.chars().count().max(1) as u64;
+    write_str_array(zip, name, &[], &[value], opts)
+}
+
+fn write_strings(
+    zip: &mut Zip,
+    name: &str,
+    values: &[&str],
+    opts: npyz::zip::write::FileOptions,
+) -> std::io::Result<()> {
+    write_str_array(zip, name, &[values.len() as u64], values, opts)
+}
+
+fn write_str_array(
+    zip: &mut Zip,
+    name: &str,
+    shape: &[u64],
+    values: &[&str],
+    opts: npyz::zip::write::FileOptions,
+) -> std::io::Result<()> {
+    // numpy's own choice for a str: fixed-width UTF-32, as many code points
+    // as the longest has.
+    let chars = values
+        .iter()
+        .map(|v| v.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(1) as u64;
     let type_str: npyz::TypeStr = format!("<U{chars}")
         .parse()
         .map_err(std::io::Error::other)?;
@@ -113,9 +154,11 @@ fn write_string(
     let mut w = zip
         .array::<str>(name, opts)?
         .dtype(dtype)
-        .shape(&[])
+        .shape(shape)
         .begin_nd()?;
-    w.push(value)?;
+    for v in values {
+        w.push(v)?;
+    }
     w.finish()
 }
 
@@ -359,6 +402,7 @@ mod tests {
         let extras = NpzExtras {
             text: Some("he waves".into()),
             tokens: Some(vec![3, 511, 7]),
+            props: Vec::new(),
         };
         write_npz(&path, &m, &extras).unwrap();
         let back = read_npz(&path).unwrap();

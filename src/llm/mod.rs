@@ -18,7 +18,7 @@ pub mod remote;
 pub use crate::tokens::Demonstration;
 pub use plan::{
     GenerateRequest, Generator, LlmError, Plan, Planner, Posture, Prop, PropKind, Proposals,
-    Segment, SegmentDetail, Side,
+    Segment, SegmentDetail, Side, placed_props,
 };
 
 /// Which backend answers the planner and generator calls.

@@ -75,6 +75,37 @@ pub struct Prop {
     pub size: [f32; 3],
 }
 
+impl PropKind {
+    /// The kind as the exports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            PropKind::Seat => "seat",
+            PropKind::Box => "box",
+            PropKind::Wall => "wall",
+        }
+    }
+}
+
+impl Prop {
+    /// Whether the physics world fitted it to the motion (a planned prop
+    /// has no place or size yet).
+    pub fn is_placed(&self) -> bool {
+        self.size.iter().any(|&s| s > 0.0)
+    }
+}
+
+/// The props placed for the segments whose details these are, each once,
+/// in the order the segments use them.
+pub fn placed_props<'a>(details: impl IntoIterator<Item = &'a SegmentDetail>) -> Vec<Prop> {
+    let mut out: Vec<Prop> = Vec::new();
+    for prop in details.into_iter().filter_map(|d| d.prop) {
+        if prop.is_placed() && !out.contains(&prop) {
+            out.push(prop);
+        }
+    }
+    out
+}
+
 /// What a segment knows beyond its words: filled by the planner, the plan
 /// repair, and the engine. Every field defaults, so older sessions load.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

@@ -2,7 +2,7 @@
 //! parts on tokio, and feeds the answers back in.
 //!
 //! Requests to the planner and generator are tokio tasks; decoding, rollouts
-//! (rayon, inside `roll_candidates`) and semantic scoring run on the blocking
+//! (rayon, one world per candidate) and semantic scoring run on the blocking
 //! pool, so the loop keeps reading commands while a step is in flight. The
 //! driver keeps one snapshot per accepted step (simulator state and decode
 //! state after it): that is what candidates start from, and why the cost of
@@ -14,10 +14,11 @@ use super::handle::{COMMAND_CAPACITY, EVENT_CAPACITY, EngineHandle};
 use super::parts::Parts;
 use super::session;
 use super::types::{Command, Event, SegmentState, Session};
-use crate::llm::{GenerateRequest, Plan};
+use crate::llm::{GenerateRequest, Plan, Posture, Prop, PropKind};
 use crate::motion::Motion;
-use crate::physics::{SimState, r_phy, roll_candidates, token_rewards};
+use crate::physics::{SimState, props, r_phy, token_rewards};
 use crate::tokens::{DecodeState, FRAMES_PER_TOKEN, Token};
+use rayon::prelude::*;
 use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -74,6 +75,20 @@ struct Snapshot {
     tokens: usize,
     sim: SimState,
     decode: DecodeState,
+    /// The props in `sim`'s world, each with the segment that placed it.
+    props: Vec<(usize, Prop)>,
+}
+
+impl Snapshot {
+    /// The prop `segment` still needs fitted to its motion: the seat it sits
+    /// down on or the box it steps onto, once; a segment that starts seated
+    /// sits on the seat already there.
+    fn prop_to_fit(&self, segment: usize, state: &SegmentState) -> Option<(usize, PropKind)> {
+        let kind = state.detail.prop?.kind;
+        let seated = kind == PropKind::Seat && state.detail.start_posture == Posture::Sitting;
+        let placed = self.props.iter().any(|(s, _)| *s == segment);
+        (!seated && !placed).then_some((segment, kind))
+    }
 }
 
 /// A candidate as decoded and rolled, kept until its step is decided.
@@ -85,6 +100,10 @@ struct Rolled {
     end: Option<SimState>,
     /// What the simulated body did, for the step's event.
     simulated: Option<Motion>,
+    /// The body fell while tracking it.
+    fell: bool,
+    /// The prop fitted to it and placed in its world, with its segment.
+    prop: Option<(usize, Prop)>,
 }
 
 /// Finished work coming back to the loop.
@@ -126,6 +145,7 @@ impl Driver {
             tokens: 0,
             sim: parts.initial_state(),
             decode: DecodeState::origin(),
+            props: Vec::new(),
         };
         Driver {
             parts,
@@ -251,13 +271,19 @@ impl Driver {
                 prefix_len,
                 candidates,
             } => {
-                let gamma = machine.session().settings.gamma;
+                let session = machine.session();
+                let gamma = session.settings.gamma;
                 match self.snapshots.iter().rfind(|s| s.tokens == prefix_len) {
                     Some(from) => {
+                        let fit = session
+                            .segments
+                            .iter()
+                            .position(|s| !s.is_complete())
+                            .and_then(|i| from.prop_to_fit(i, &session.segments[i]));
                         let (parts, from) = (self.parts.clone(), from.clone());
                         self.spawn_blocking(ticket, move || {
                             let (rolled, results) =
-                                decode_and_roll(&parts, &from, &candidates, gamma)
+                                decode_and_roll(&parts, &from, &candidates, gamma, fit)
                                     .into_iter()
                                     .unzip();
                             Done::Rolled {
@@ -301,10 +327,18 @@ impl Driver {
             Effect::Restore { ticket, steps } => {
                 let parts = self.parts.clone();
                 let origin = self.snapshots[0].clone();
-                let gamma = machine.session().settings.gamma;
+                let session = machine.session();
+                let gamma = session.settings.gamma;
+                // The segment of each step, in the order the steps come.
+                let segments: Vec<(usize, SegmentState)> = session
+                    .segments
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, s)| s.steps.iter().map(move |_| (i, s.clone())))
+                    .collect();
                 self.spawn_blocking(ticket, move || Done::Restored {
                     ticket,
-                    result: replay(&parts, origin, &steps, gamma),
+                    result: replay(&parts, origin, &steps, &segments, gamma),
                 });
             }
         }
@@ -398,64 +432,86 @@ impl Driver {
 }
 
 /// Decode each candidate from `from` (only the candidate: the prefix is in
-/// the decode state) and roll it from `from`'s simulator state.
+/// the decode state) and roll it from `from`'s simulator state, with the
+/// prop `fit` names (segment, kind) fitted to the candidate and placed in
+/// its world when it needs one. Candidates roll in parallel, each in a world
+/// of its own.
 fn decode_and_roll(
     parts: &Parts,
     from: &Snapshot,
     candidates: &[Vec<Token>],
     gamma: f32,
+    fit: Option<(usize, PropKind)>,
 ) -> Vec<(Rolled, Result<RollOutcome, WorkError>)> {
-    let decoded: Vec<(Motion, DecodeState)> = candidates
-        .iter()
-        .map(|c| parts.codebook.decode_from(&from.decode, c))
-        .collect();
-    let motions: Vec<Motion> = decoded.iter().map(|(m, _)| m.clone()).collect();
-    let rollouts = roll_candidates(&parts.simulator, &from.sim, &motions);
+    let friction = parts.simulator.settings().friction;
     candidates
-        .iter()
-        .zip(decoded)
-        .zip(rollouts)
-        .map(|((tokens, (motion, decode)), rollout)| match rollout {
-            Ok(r) => {
-                let outcome = RollOutcome {
-                    r_phy: r_phy(&token_rewards(&r.rewards, FRAMES_PER_TOKEN), gamma),
-                    fell: r.fell,
-                };
-                let rolled = Rolled {
-                    tokens: tokens.clone(),
-                    motion,
-                    decode,
-                    end: Some(r.end),
-                    simulated: Some(r.simulated),
-                };
-                (rolled, Ok(outcome))
-            }
-            Err(e) => {
-                let rolled = Rolled {
-                    tokens: tokens.clone(),
-                    motion,
-                    decode,
-                    end: None,
-                    simulated: None,
-                };
-                (rolled, Err(e.into()))
+        .par_iter()
+        .map(|tokens| {
+            let (motion, decode) = parts.codebook.decode_from(&from.decode, tokens);
+            let prop = fit.and_then(|(segment, kind)| Some((segment, props::fit(kind, &motion)?)));
+            let rollout = match prop {
+                Some((_, p)) => {
+                    let mut start = from.sim.clone();
+                    props::place(&mut start, &p, friction);
+                    parts.simulator.rollout(&start, &motion)
+                }
+                None => parts.simulator.rollout(&from.sim, &motion),
+            };
+            let mut rolled = Rolled {
+                tokens: tokens.clone(),
+                motion,
+                decode,
+                end: None,
+                simulated: None,
+                fell: false,
+                prop: None,
+            };
+            match rollout {
+                Ok(r) => {
+                    let outcome = RollOutcome {
+                        r_phy: r_phy(&token_rewards(&r.rewards, FRAMES_PER_TOKEN), gamma),
+                        fell: r.fell,
+                        prop: prop.map(|(_, p)| p),
+                    };
+                    rolled.end = Some(r.end);
+                    rolled.simulated = Some(r.simulated);
+                    rolled.fell = r.fell;
+                    rolled.prop = prop;
+                    (rolled, Ok(outcome))
+                }
+                Err(e) => (rolled, Err(e.into())),
             }
         })
         .collect()
 }
 
 /// The snapshot after `at` once the step `r` (decoded from `at`) is kept.
-/// A step the simulator rejected leaves no end state: the body starts again
-/// at rest in the step's last pose, as it did when the step was chosen.
+/// The plant is re-anchored to the kept motion when its simulation did not
+/// reach the motion's end: a step the simulator rejected leaves no end
+/// state, and a body that fell lies where it fell while the motion goes on
+/// from the step's end, so every later candidate would start farther from
+/// it (after a fall in a run the next steps fell at once and the body was
+/// left 7 m behind). The body then starts again at rest in the step's last
+/// pose, with the props in place.
 fn advance(parts: &Parts, at: &Snapshot, r: Rolled) -> Snapshot {
+    let mut props = at.props.clone();
+    props.extend(r.prop);
     let sim = match r.end {
-        Some(sim) => sim,
-        None => parts.state_at_end_of(&r.motion),
+        Some(sim) if !r.fell => sim,
+        _ => {
+            let mut sim = parts.state_at_end_of(&r.motion);
+            let friction = parts.simulator.settings().friction;
+            for (_, p) in &props {
+                props::place(&mut sim, p, friction);
+            }
+            sim
+        }
     };
     Snapshot {
         tokens: at.tokens + r.tokens.len(),
         sim,
         decode: r.decode,
+        props,
     }
 }
 
@@ -466,12 +522,16 @@ fn replay(
     parts: &Parts,
     origin: Snapshot,
     steps: &[Vec<Token>],
+    segments: &[(usize, SegmentState)],
     gamma: f32,
 ) -> Result<Vec<Snapshot>, WorkError> {
     let mut chain = Vec::with_capacity(steps.len());
     let mut at = origin;
     for (i, step) in steps.iter().enumerate() {
-        let mut rolled = decode_and_roll(parts, &at, std::slice::from_ref(step), gamma);
+        let fit = segments
+            .get(i)
+            .and_then(|(segment, state)| at.prop_to_fit(*segment, state));
+        let mut rolled = decode_and_roll(parts, &at, std::slice::from_ref(step), gamma, fit);
         let Some((r, _)) = rolled.pop() else {
             return Err(WorkError::Undecodable(i + 1));
         };

@@ -6,6 +6,10 @@ use super::parts::Parts;
 use super::types::{Event, Session, Summary};
 use crate::motion::Motion;
 use crate::physics::{KinematicMetrics, kinematic_metrics};
+use crate::tokens::FRAMES_PER_TOKEN;
+use glam::Vec3;
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -31,6 +35,44 @@ pub struct Outcome {
     pub metrics: KinematicMetrics,
     pub elapsed: Duration,
     pub warnings: Vec<String>,
+    /// How far the simulated body was from the motion's root.
+    pub drift: Drift,
+}
+
+/// Distance from the simulated pelvis to the motion's root at the last
+/// simulated frame of each step this run simulated, metres: what the next
+/// step's candidates start from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Drift {
+    /// After the motion's last simulated step.
+    pub end: f32,
+    /// The largest over the steps.
+    pub max: f32,
+}
+
+impl Drift {
+    /// The drift of `motion` against where the simulated body was after
+    /// each step of `session` in `ends` (by segment and step).
+    fn measure(
+        session: &Session,
+        motion: &Motion,
+        ends: &BTreeMap<(usize, usize), (usize, Vec3)>,
+    ) -> Drift {
+        let mut drift = Drift::default();
+        let mut start = 0;
+        for (i, segment) in session.segments.iter().enumerate() {
+            for (k, step) in segment.steps.iter().enumerate() {
+                if let Some(&(len, pelvis)) = ends.get(&(i, k))
+                    && let Some(root) = motion.root.get(start + len.saturating_sub(1))
+                {
+                    drift.end = pelvis.distance(*root);
+                    drift.max = drift.max.max(drift.end);
+                }
+                start += step.tokens.len() * FRAMES_PER_TOKEN;
+            }
+        }
+        drift
+    }
 }
 
 /// Run `session` (fresh, or `resume`d) until every segment is done, calling
@@ -48,12 +90,24 @@ pub async fn run_to_end(
     drop(handle.commands);
     let mut events = handle.events;
     let mut warnings = Vec::new();
+    let mut ends = BTreeMap::new();
     while let Some(event) = events.recv().await {
         on_event(&event);
         match event {
+            Event::StepSelected {
+                segment,
+                step,
+                simulated: Some(m),
+                ..
+            } => {
+                if let Some(&pelvis) = m.root.last() {
+                    ends.insert((segment, step), (m.len(), pelvis));
+                }
+            }
             Event::Finished { summary, session } => {
                 let motion = parts.decode(&session.tokens());
                 let metrics = kinematic_metrics(&motion.joints(), motion.fps);
+                let drift = Drift::measure(&session, &motion, &ends);
                 return Ok(Outcome {
                     session: *session,
                     summary,
@@ -61,6 +115,7 @@ pub async fn run_to_end(
                     metrics,
                     elapsed: started.elapsed(),
                     warnings,
+                    drift,
                 });
             }
             Event::Failed(message) => return Err(RunError::Failed(message)),

@@ -1,7 +1,7 @@
 //! The data the engine and its faces (TUI, CLI) exchange.
 
 use super::MpgSettings;
-use crate::llm::{Segment, SegmentDetail};
+use crate::llm::{Prop, Segment, SegmentDetail, placed_props};
 use crate::motion::Motion;
 use crate::tokens::Token;
 use serde::{Deserialize, Serialize};
@@ -252,6 +252,11 @@ pub struct Session {
 }
 
 impl Session {
+    /// The props the physics world placed for the motion (a seat, a box).
+    pub fn props(&self) -> Vec<Prop> {
+        placed_props(self.segments.iter().map(|s| &s.detail))
+    }
+
     /// Every chosen token, segment after segment.
     pub fn tokens(&self) -> Vec<Token> {
         self.segments.iter().flat_map(|s| s.tokens()).collect()

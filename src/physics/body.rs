@@ -74,6 +74,9 @@ const LEG: [usize; 6] = [
 /// crisp because the joint motors are stiff; only impacts are softened.
 const ARMATURE: f32 = 0.3;
 
+/// Radius of the pelvis capsule between the hips, m: what a seat carries.
+pub(crate) const PELVIS_RADIUS: f32 = 0.09;
+
 const BODY_GROUP: Group = Group::GROUP_1;
 const GROUND_GROUP: Group = Group::GROUP_2;
 
@@ -133,9 +136,11 @@ fn segment_shape(j: usize) -> ColliderBuilder {
         ColliderBuilder::capsule_from_endpoints(Vec3::ZERO, off[child] * 0.9, radius)
     };
     match j {
-        joint::PELVIS => {
-            ColliderBuilder::capsule_from_endpoints(off[joint::L_HIP], off[joint::R_HIP], 0.09)
-        }
+        joint::PELVIS => ColliderBuilder::capsule_from_endpoints(
+            off[joint::L_HIP],
+            off[joint::R_HIP],
+            PELVIS_RADIUS,
+        ),
         joint::L_HIP | joint::R_HIP => limb(j + 3, 0.07),
         joint::L_KNEE | joint::R_KNEE => limb(j + 3, 0.05),
         joint::SPINE1 => limb(joint::SPINE2, 0.11),
@@ -178,6 +183,17 @@ fn touches_ground(j: usize) -> bool {
     !matches!(j, joint::L_FOOT | joint::R_FOOT)
 }
 
+/// `shape` as something the body stands, sits or leans on, like the ground.
+pub(crate) fn obstacle(shape: ColliderBuilder, friction: f32) -> ColliderBuilder {
+    shape
+        .friction(friction)
+        .collision_groups(InteractionGroups::new(
+            GROUND_GROUP,
+            BODY_GROUP,
+            InteractionTestMode::And,
+        ))
+}
+
 /// Builds the ground and the humanoid standing at rest with its pelvis at
 /// `root` in `pose`, the assist anchor on the pelvis.
 ///
@@ -195,13 +211,10 @@ pub(crate) fn build(
 
     let ground = bodies.insert(RigidBodyBuilder::fixed());
     colliders.insert_with_parent(
-        ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Y))
-            .friction(friction)
-            .collision_groups(InteractionGroups::new(
-                GROUND_GROUP,
-                BODY_GROUP,
-                InteractionTestMode::And,
-            )),
+        obstacle(
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Y)),
+            friction,
+        ),
         ground,
         &mut bodies,
     );

@@ -12,6 +12,7 @@ mod balance;
 mod body;
 pub mod gait;
 pub mod metrics;
+pub mod props;
 mod reward;
 mod sim;
 

@@ -96,6 +96,13 @@ impl SimState {
         (pos[joint::PELVIS], local_rotations(&rot))
     }
 
+    /// Adds a static obstacle (a prop) to the world.
+    pub(crate) fn add_obstacle(&mut self, shape: ColliderBuilder, friction: f32) {
+        let fixed = self.bodies.insert(RigidBodyBuilder::fixed());
+        self.colliders
+            .insert_with_parent(body::obstacle(shape, friction), fixed, &mut self.bodies);
+    }
+
     fn body(&self, j: usize) -> &RigidBody {
         &self.bodies[self.handles.bodies[j]]
     }
@@ -228,8 +235,9 @@ impl Simulator {
             // Without warm-starting, every substep rebuilds the joint impulses
             // from zero and a few iterations cannot hold the body up.
             warmstart_joints: true,
-            // The only obstacle is a half-space, which nothing tunnels
-            // through; CCD sweeps cost 3% of the step for nothing.
+            // The obstacles are a half-space, which nothing tunnels through,
+            // and props the body meets slowly; CCD sweeps cost 3% of the step
+            // for nothing.
             max_ccd_substeps: 0,
             ..IntegrationParameters::default()
         };

@@ -2,6 +2,7 @@
 //! `Canvas`, with a ground grid and the body's shadow, through the orbit
 //! camera. Works in any terminal, over ssh and inside tmux.
 
+use crate::llm::Prop;
 use crate::motion::{JOINTS, JointPositions, joint, skeleton::PARENTS};
 use crate::render::camera::Camera;
 use glam::Vec3;
@@ -44,6 +45,8 @@ pub struct SkeletonCanvas<'a> {
     pub pose: Option<&'a JointPositions>,
     pub candidate: Option<&'a JointPositions>,
     pub physics: Option<&'a JointPositions>,
+    /// The seats and boxes the motion uses, drawn in the grid's colour.
+    pub props: &'a [Prop],
     /// Direction and lens; where it stands comes from the pose and `zoom`.
     pub camera: Camera,
     /// 1 frames a standing body at `FILL` of the height; 2 is twice as far.
@@ -91,6 +94,11 @@ impl Widget for SkeletonCanvas<'_> {
             .y_bounds([-1.0, 1.0])
             .paint(|ctx| {
                 draw_grid(ctx, &camera, self.palette.grid);
+                for prop in self.props {
+                    for (a, b) in crate::render::props::edges(prop) {
+                        segment(ctx, &camera, a, b, self.palette.grid);
+                    }
+                }
                 ctx.layer();
                 if let Some(pose) = self.pose.or(self.candidate) {
                     draw_bones(ctx, &camera, &shadow_of(pose), |_| self.palette.shadow);
@@ -251,6 +259,7 @@ mod tests {
                 pose: Some(&pose),
                 candidate: None,
                 physics: None,
+                props: &[],
                 zoom: 1.0,
                 camera: Camera::default(),
                 palette: PALETTE,
@@ -293,6 +302,7 @@ mod tests {
                 pose: Some(&pose),
                 candidate: Some(&lifted),
                 physics: None,
+                props: &[],
                 zoom: 1.0,
                 camera,
                 palette: PALETTE,
@@ -308,6 +318,7 @@ mod tests {
                 pose: Some(&pose),
                 candidate: None,
                 physics: None,
+                props: &[],
                 zoom: 1.0,
                 camera: side,
                 palette: PALETTE,
@@ -328,6 +339,7 @@ mod tests {
                 pose: None,
                 candidate: None,
                 physics: None,
+                props: &[],
                 zoom: 1.0,
                 camera: Camera::default(),
                 palette: PALETTE,
@@ -342,10 +354,40 @@ mod tests {
             pose: None,
             candidate: None,
             physics: None,
+            props: &[],
             zoom: 1.0,
             camera: Camera::default(),
             palette: PALETTE,
         }
         .render(Rect::new(0, 0, 0, 0), &mut tiny);
+    }
+
+    #[test]
+    fn a_seat_is_drawn_beside_the_body_in_the_grid_colour() {
+        let pose = Motion::standing(1).frame_joints(0);
+        let seat = Prop {
+            kind: crate::llm::PropKind::Seat,
+            position: [0.0, 0.22, -0.45],
+            size: [0.36, 0.44, 0.36],
+        };
+        let canvas = |props| SkeletonCanvas {
+            pose: Some(&pose),
+            candidate: None,
+            physics: None,
+            props,
+            zoom: 1.0,
+            camera: Camera::default(),
+            palette: PALETTE,
+        };
+        let bare = cells_with(&draw(canvas(&[]), 60, 30), Color::Blue).len();
+        let with = cells_with(
+            &draw(canvas(std::slice::from_ref(&seat)), 60, 30),
+            Color::Blue,
+        )
+        .len();
+        assert!(
+            with > bare + 10,
+            "{with} grid cells with the seat, {bare} without"
+        );
     }
 }

@@ -3,4 +3,5 @@
 
 pub mod braille;
 pub mod camera;
+pub mod props;
 pub mod raster;

@@ -1,6 +1,7 @@
 //! Rasterises a skeleton pose to a small RGB image: for image protocols in
 //! the terminal and for image encoders scoring key frames.
 use super::camera::Camera;
+use crate::llm::Prop;
 use crate::motion::{JOINTS, JointPositions, skeleton::PARENTS};
 use image::{Rgb, RgbImage};
 
@@ -40,6 +41,16 @@ pub fn render_pose(joints: &JointPositions, camera: &Camera, width: u32, height:
 pub fn overlay_pose(img: &mut RgbImage, joints: &JointPositions, camera: &Camera, c: Rgb<u8>) {
     let radius = bone_radius(img) * 0.6;
     draw_bones(img, joints, camera, radius, |_| c);
+}
+
+/// The edges of each prop's box over the image, thin, in `c`.
+pub fn overlay_props(img: &mut RgbImage, props: &[Prop], camera: &Camera, c: Rgb<u8>) {
+    let radius = bone_radius(img) * 0.3;
+    for (a, b) in props.iter().flat_map(crate::render::props::edges) {
+        if let (Some(a), Some(b)) = (to_pixel(img, camera, a), to_pixel(img, camera, b)) {
+            draw_segment(img, a, b, radius, c);
+        }
+    }
 }
 
 fn bone_radius(img: &RgbImage) -> f32 {

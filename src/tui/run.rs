@@ -517,6 +517,7 @@ fn write_export(
     let extras = crate::io::npz::NpzExtras {
         text: Some(session.prompt.clone()),
         tokens: Some(tokens),
+        props: session.props(),
     };
     crate::io::export::export(path, &motion, &extras, Some(&record), export)
         .map_err(|e| e.to_string())

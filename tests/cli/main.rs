@@ -7,4 +7,5 @@ mod config;
 mod eval;
 mod generate;
 mod log;
+mod props;
 mod resume_kill;

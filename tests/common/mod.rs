@@ -54,6 +54,14 @@ pub fn ok(out: Output) -> Output {
     out
 }
 
+/// The warnings of a `--json` report.
+pub fn warnings(report: &serde_json::Value) -> Vec<&str> {
+    report["warnings"]
+        .as_array()
+        .map(|w| w.iter().filter_map(serde_json::Value::as_str).collect())
+        .unwrap_or_default()
+}
+
 /// A fresh ICMPG_HOME, removed when dropped.
 pub fn temp_home() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")

@@ -76,6 +76,7 @@ fn damaged_npz_files_never_panic_and_every_error_names_the_file() {
     let extras = NpzExtras {
         text: Some("he walks forward".into()),
         tokens: Some(vec![3, 40, 511]),
+        ..NpzExtras::default()
     };
     let fixtures = vec![
         to_npz_bytes(&moving(6), &extras).expect("npz bytes"),

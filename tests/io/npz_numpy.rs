@@ -3,6 +3,7 @@
 
 use glam::{Quat, Vec3};
 use icmpg::io::npz::{NpzExtras, write_npz};
+use icmpg::llm::{Prop, PropKind};
 use icmpg::motion::skeleton::PARENTS;
 use icmpg::motion::{Motion, Skeleton, joint};
 
@@ -11,7 +12,7 @@ import sys, json
 import numpy as np
 path, skel = sys.argv[1], json.loads(sys.argv[2])
 d = np.load(path)
-want = {"joints", "poses", "trans", "mocap_framerate", "betas", "gender", "text", "tokens"}
+want = {"joints", "poses", "trans", "mocap_framerate", "betas", "gender", "text", "tokens", "props", "prop_kinds"}
 assert set(d.files) == want, sorted(d.files)
 T = skel["frames"]
 assert d["joints"].shape == (T, 22, 3) and d["joints"].dtype == np.float32, d["joints"].shape
@@ -22,6 +23,9 @@ assert float(d["mocap_framerate"]) == 30.0
 assert str(d["gender"]) == "neutral", d["gender"]
 assert str(d["text"]) == "he squats, then waves", d["text"]
 assert d["tokens"].dtype == np.uint16 and d["tokens"].tolist() == [0, 17, 65535]
+assert d["props"].shape == (2, 6) and d["props"].dtype == np.float32
+assert np.allclose(d["props"][1], [1.0, 0.1, 2.0, 0.6, 0.2, 0.5]), d["props"]
+assert d["prop_kinds"].tolist() == ["seat", "box"], d["prop_kinds"]
 
 def rodrigues(v):
     theta = np.linalg.norm(v)
@@ -71,6 +75,18 @@ fn numpy_loads_the_export_and_fk_of_poses_gives_joints() {
     let extras = NpzExtras {
         text: Some("he squats, then waves".into()),
         tokens: Some(vec![0, 17, 65535]),
+        props: vec![
+            Prop {
+                kind: PropKind::Seat,
+                position: [0.1, 0.2, -0.4],
+                size: [0.36, 0.4, 0.36],
+            },
+            Prop {
+                kind: PropKind::Box,
+                position: [1.0, 0.1, 2.0],
+                size: [0.6, 0.2, 0.5],
+            },
+        ],
     };
     write_npz(&path, &m, &extras).unwrap();
     let skel = Skeleton::smpl22();

@@ -36,12 +36,7 @@ fn the_report_shows_inserted_transitions_sides_and_warnings() {
     assert_eq!(segments[3]["side"], "left");
     let spin = "cartwheel is not in the action set; planned as spin";
     assert_eq!(segments[2]["warnings"][0], spin);
-    let warnings: Vec<&str> = report["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(Value::as_str)
-        .collect();
+    let warnings = crate::common::warnings(&report);
     assert!(
         warnings.contains(&format!("segment 3: {spin}").as_str()),
         "{warnings:?}"

@@ -5,6 +5,7 @@ mod common;
 mod balance;
 mod candidates;
 mod mocap;
+mod props;
 mod tracking;
 
 use icmpg::motion::Motion;

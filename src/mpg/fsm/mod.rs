@@ -24,6 +24,7 @@ pub use protocol::{
 };
 
 use super::types::{Candidate, Event, SegmentState, Session};
+use crate::llm::Prop;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
@@ -51,6 +52,8 @@ struct Choice {
     roll: Ticket,
     index: usize,
     fell: bool,
+    /// The prop this candidate placed in the world.
+    prop: Option<Prop>,
 }
 
 /// The step being generated.
@@ -65,6 +68,8 @@ struct StepWork {
     roll: Ticket,
     candidates: Vec<Candidate>,
     fell: Vec<bool>,
+    /// The prop each candidate placed, by index.
+    props: Vec<Option<Prop>>,
     top: Vec<usize>,
     best: Option<Choice>,
     /// A candidate whose rollout was rejected, kept in case no attempt has

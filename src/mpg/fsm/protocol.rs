@@ -1,7 +1,7 @@
 //! The protocol between the machine and whoever runs its effects: tickets,
 //! the inputs that answer them and the effects that ask for work.
 
-use crate::llm::LlmError;
+use crate::llm::{LlmError, Prop};
 use crate::mpg::types::{Command, Event, SegmentState, Session};
 use crate::physics::RolloutRejected;
 use crate::tokens::Token;
@@ -22,6 +22,9 @@ pub struct Proposed {
 pub struct RollOutcome {
     pub r_phy: f32,
     pub fell: bool,
+    /// The prop the segment needs, fitted to this candidate and placed in
+    /// its world; `None` when none was placed.
+    pub prop: Option<Prop>,
 }
 
 /// The plan a planner returned: its reasoning and its segments.

@@ -5,6 +5,7 @@ use super::{
     CandidateRequest, Choice, Effect, Machine, Phase, Planned, Proposed, RollOutcome, StepWork,
     WorkError,
 };
+use crate::llm::{Posture, Prop, PropKind};
 use crate::mpg::types::{Candidate, Event, SegmentState, SegmentStatus, StepRecord};
 use crate::rng::Rng;
 use crate::tokens::Token;
@@ -102,6 +103,7 @@ impl Machine {
             roll: 0,
             candidates: Vec::new(),
             fell: Vec::new(),
+            props: Vec::new(),
             top: Vec::new(),
             best: None,
             fallback: None,
@@ -244,16 +246,18 @@ impl Machine {
             return;
         }
         work.fell = vec![false; results.len()];
+        work.props = vec![None; results.len()];
         for (i, result) in results.into_iter().enumerate() {
             let c = &mut work.candidates[i];
-            match result.map(|o| (clamp_r_phy(o.r_phy), o.fell)) {
-                Ok((Some(r_phy), fell)) => {
+            match result.map(|o| (clamp_r_phy(o.r_phy), o.fell, o.prop)) {
+                Ok((Some(r_phy), fell, prop)) => {
                     c.r_phy = r_phy;
                     c.r_total = r_phy;
                     c.fell = fell;
                     work.fell[i] = fell;
+                    work.props[i] = prop;
                 }
-                Ok((None, _)) => c.rejected = Some("non-finite physical reward".into()),
+                Ok((None, _, _)) => c.rejected = Some("non-finite physical reward".into()),
                 Err(reason) => c.rejected = Some(reason.to_string()),
             }
         }
@@ -282,6 +286,7 @@ impl Machine {
                     roll,
                     index: 0,
                     fell: true,
+                    prop: None,
                 });
             }
             self.retrigger_or_fail("every rollout was rejected".into(), out);
@@ -340,6 +345,7 @@ impl Machine {
             roll: work.roll,
             index,
             fell: work.fell[index],
+            prop: work.props[index],
         };
         if work
             .best
@@ -422,6 +428,10 @@ impl Machine {
         };
         state.steps.push(record.clone());
         state.flagged |= flagged;
+        if let Some(prop) = choice.prop {
+            self.place_prop(work.segment, prop);
+        }
+        let state = &mut self.session.segments[work.segment];
         out.push(Effect::Commit {
             roll: choice.roll,
             index: choice.index,
@@ -453,5 +463,23 @@ impl Machine {
         }
         self.save(out);
         self.start_step(out);
+    }
+
+    /// Records the prop placed for `segment` in the plan: on it, and on the
+    /// segments after it that go on sitting on the same seat.
+    fn place_prop(&mut self, segment: usize, prop: Prop) {
+        self.session.segments[segment].detail.prop = Some(prop);
+        if prop.kind != PropKind::Seat {
+            return;
+        }
+        for later in &mut self.session.segments[segment + 1..] {
+            let d = &mut later.detail;
+            let on_seat = d.start_posture == Posture::Sitting
+                && d.prop.is_some_and(|p| p.kind == PropKind::Seat);
+            if !on_seat {
+                break;
+            }
+            d.prop = Some(prop);
+        }
     }
 }

@@ -64,6 +64,7 @@ impl World {
                 Ok(RollOutcome {
                     r_phy: t[0] as f32 / 10.0,
                     fell: false,
+                    prop: None,
                 })
             }),
             sem: Box::new(|_| 0.5),
@@ -327,6 +328,7 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
             Ok(RollOutcome {
                 r_phy: t[0] as f32 / 10.0,
                 fell: t[0] == 7,
+                prop: None,
             })
         }
     });

@@ -78,10 +78,12 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
     } else {
         (theme.skeleton, theme.skeleton_left)
     };
+    let props = crate::llm::placed_props(state.segments.iter().map(|r| &r.segment.detail));
     let canvas = SkeletonCanvas {
         pose: pose.as_ref().or(rest.as_ref()),
         candidate: candidate.as_ref(),
         physics: physics.as_ref(),
+        props: &props,
         camera: preview.camera,
         zoom: preview.zoom,
         palette: Palette {
@@ -123,6 +125,12 @@ fn draw_image(
     let height = (u32::from(area.height) * u32::from(font.height)).min(480);
     let camera = frame_body(&canvas.camera, pose, canvas.zoom);
     let mut image = crate::render::raster::render_pose(pose, &camera, width, height);
+    crate::render::raster::overlay_props(
+        &mut image,
+        canvas.props,
+        &camera,
+        rgb(canvas.palette.grid),
+    );
     if let Some(physics) = canvas.physics {
         crate::render::raster::overlay_pose(
             &mut image,
