@@ -6,8 +6,9 @@ use super::generate::{LoopArgs, Report, load_config, loop_settings, runtime};
 use anyhow::{Context, bail};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::run_to_end;
-use icmpg::mpg::{MpgSettings, session};
+use icmpg::mpg::{MpgSettings, Session, session};
 use icmpg::physics::{KinematicMetrics, skate_ratio};
+use icmpg::tokens::FRAMES_PER_TOKEN;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -47,8 +48,44 @@ pub struct Row {
     pub skate_ratio: f32,
     pub elapsed_ms: f64,
     pub flagged_segments: usize,
+    /// The accepted steps whose simulated body fell.
+    pub falls: Vec<Fall>,
     /// Why the run failed, when it did.
     pub error: Option<String>,
+}
+
+/// An accepted step in which the simulated body fell.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fall {
+    pub prompt: String,
+    pub seed: u64,
+    /// Index of the planned segment, from 0.
+    pub segment: usize,
+    /// The segment's atomic description.
+    pub text: String,
+    /// First frame of the step in the final motion (30 fps).
+    pub frame: usize,
+}
+
+/// The falls of a finished session.
+fn falls_of(session: &Session, seed: u64) -> Vec<Fall> {
+    let mut frame = 0;
+    let mut falls = Vec::new();
+    for (segment, state) in session.segments.iter().enumerate() {
+        for step in &state.steps {
+            if step.fell {
+                falls.push(Fall {
+                    prompt: session.prompt.clone(),
+                    seed,
+                    segment,
+                    text: state.text.clone(),
+                    frame,
+                });
+            }
+            frame += step.tokens.len() * FRAMES_PER_TOKEN;
+        }
+    }
+    falls
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -61,6 +98,8 @@ pub struct Evaluation {
     pub r_phy_mean: f32,
     pub r_sem_mean: f32,
     pub elapsed_ms_median: f64,
+    /// Every fall, prompt by prompt.
+    pub falls: Vec<Fall>,
     pub settings: MpgSettings,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rows: Option<Vec<Row>>,
@@ -120,6 +159,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                     skate_ratio: skate_ratio(&outcome.motion.joints(), outcome.motion.fps),
                     elapsed_ms: r.elapsed_ms,
                     flagged_segments: outcome.summary.flagged_segments,
+                    falls: falls_of(&outcome.session, seed),
                     error: None,
                 }
             }
@@ -133,6 +173,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                 skate_ratio: 0.0,
                 elapsed_ms: 0.0,
                 flagged_segments: 0,
+                falls: Vec::new(),
                 error: Some(e.to_string()),
             },
         };
@@ -176,6 +217,7 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
         r_phy_mean: mean(&|r| r.r_phy),
         r_sem_mean: mean(&|r| r.r_sem),
         elapsed_ms_median: median(&elapsed),
+        falls: rows.iter().flat_map(|r| r.falls.clone()).collect(),
         settings,
         rows: keep_rows.then_some(rows),
     }
@@ -225,4 +267,10 @@ fn print_summary(e: &Evaluation) {
         e.r_sem_mean,
         e.elapsed_ms_median
     );
+    for f in &e.falls {
+        println!(
+            "fell: \"{}\" (seed {}) in segment {} \"{}\" at frame {}",
+            f.prompt, f.seed, f.segment, f.text, f.frame
+        );
+    }
 }

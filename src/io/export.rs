@@ -130,6 +130,39 @@ pub struct ExportSettings {
     pub rest: RestPose,
     /// Put the box-per-bone mannequin mesh into glTF exports.
     pub mesh: bool,
+    /// Pin planted feet in decoded motion: "auto", "always" or "never".
+    pub foot_lock: FootLock,
+}
+
+/// Whether decoded motion has its planted feet pinned (the `[export]
+/// foot_lock` setting). The pass runs on every decoded candidate before
+/// physics and on the final motion, so what physics judges is what is
+/// exported.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FootLock {
+    /// On when the active library stands on the floor (a foot planted in at
+    /// least `GROUNDED_SHARE` of its frames), as the built-in library does;
+    /// off for one recorded off the floor, whose feet it would drag down.
+    #[default]
+    Auto,
+    Always,
+    Never,
+}
+
+/// Share of a library's frames with a planted foot from which `auto` locks.
+pub const GROUNDED_SHARE: f32 = 0.5;
+
+impl FootLock {
+    /// Whether to lock, for a library with a foot planted in `grounded` of
+    /// its frames.
+    pub fn applies(self, grounded: f32) -> bool {
+        match self {
+            FootLock::Auto => grounded >= GROUNDED_SHARE,
+            FootLock::Always => true,
+            FootLock::Never => false,
+        }
+    }
 }
 
 impl Default for ExportSettings {
@@ -141,6 +174,7 @@ impl Default for ExportSettings {
             rig: Rig::Smpl,
             rest: RestPose::Smpl,
             mesh: true,
+            foot_lock: FootLock::Auto,
         }
     }
 }
@@ -215,6 +249,17 @@ pub fn export(
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn auto_locks_feet_only_for_grounded_libraries() {
+        assert!(FootLock::Auto.applies(0.9));
+        assert!(!FootLock::Auto.applies(0.1));
+        assert!(FootLock::Always.applies(0.1));
+        assert!(!FootLock::Never.applies(0.9));
+        let read: ExportSettings = toml::from_str("foot_lock = \"never\"").expect("parses");
+        assert_eq!(read.foot_lock, FootLock::Never);
+        assert!(toml::from_str::<ExportSettings>("foot_lock = \"sometimes\"").is_err());
+    }
 
     fn walk(frames: usize) -> Motion {
         let mut m = Motion::standing(frames);

@@ -172,6 +172,12 @@ impl Skeleton {
         -rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min)
     }
 
+    /// Height of a joint above the floor when standing in the rest pose (an
+    /// ankle's sole height).
+    pub fn rest_height(&self, joint: usize) -> f32 {
+        self.rest_positions()[joint].y + self.standing_pelvis_height()
+    }
+
     /// Length of the bone from a joint's parent to the joint.
     pub fn bone_length(&self, joint: usize) -> f32 {
         self.offsets[joint].length()

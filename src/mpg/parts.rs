@@ -3,6 +3,7 @@
 use super::fsm::Proposed;
 use super::types::{Backends, SegmentState};
 use crate::config::Config;
+use crate::io::export::FootLock;
 use crate::library::labels::ActiveLibrary;
 use crate::library::labels::load_active;
 use crate::library::store::StoreError;
@@ -13,6 +14,7 @@ use crate::physics::{SimState, Simulator};
 use crate::semantic::{SemanticScorer, SemanticSettings};
 use crate::text::{SemAligner, TextError};
 use crate::tokens::cache::{cache_path, load_or_train};
+use crate::tokens::foot_lock::grounded_share;
 use crate::tokens::{Codebook, Demonstrations, LabelledClip, Token, TokensError, teaches};
 use glam::{Quat, Vec3};
 use std::path::Path;
@@ -105,6 +107,14 @@ impl Parts {
             }
             None => (Codebook::train(&motions(), &config.codebook), false),
         };
+        let foot_lock = config
+            .export
+            .foot_lock
+            .applies(match config.export.foot_lock {
+                FootLock::Auto => grounded_share(library.clips.iter().map(|c| &c.motion)),
+                FootLock::Always | FootLock::Never => 0.0,
+            });
+        let codebook = codebook.with_foot_lock(foot_lock);
         let mut parts = Parts::assemble(config, active, codebook, cache_dir)?;
         parts.build = BuildReport {
             from_cache,

@@ -58,14 +58,8 @@ pub(crate) fn balanced_targets(gain: f32, sim: &Frame, reference: &Frame, target
 
 /// How much a sole at height `ankle_y` (its ankle joint) pushes on the floor, in [0, 1].
 fn stance_weight(ankle_y: f32) -> f32 {
-    let rest = rest_ankle_height();
+    let rest = Skeleton::smpl22().rest_height(joint::L_ANKLE);
     (1.0 - (ankle_y - rest - STANCE_HEIGHT) / STANCE_FADE).clamp(0.0, 1.0)
-}
-
-/// Height of an ankle joint above the floor when standing at rest, m.
-fn rest_ankle_height() -> f32 {
-    let skel = Skeleton::smpl22();
-    skel.rest_positions()[joint::L_ANKLE].y + skel.standing_pelvis_height()
 }
 
 #[cfg(test)]

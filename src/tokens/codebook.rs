@@ -2,6 +2,7 @@
 //! entry, decoding by integrating the root path and blending token joins.
 
 use super::features::{RootRelative, TokenFrame, WINDOW_DIM, read_window, write_window};
+use super::foot_lock::{PlantedFeet, lock_feet};
 use super::kmeans::{kmeans, nearest};
 use super::{CodebookSettings, FRAMES_PER_TOKEN, Token};
 use crate::motion::{Motion, Pose, Skeleton, TOOL_FPS};
@@ -17,6 +18,8 @@ pub struct Codebook {
     clips: Vec<[TokenFrame; FRAMES_PER_TOKEN]>,
     /// Frames at the start of a token blended from the end of the one before.
     blend_frames: usize,
+    /// Whether decoding pins planted feet (see `foot_lock`).
+    foot_lock: bool,
 }
 
 /// Where decoding stands after the tokens decoded so far: the planar pelvis
@@ -30,6 +33,8 @@ pub struct DecodeState {
     /// Facing direction as a yaw about +Y, radians (0 faces +Z).
     pub heading: f32,
     last: Option<TokenFrame>,
+    /// Which feet are planted, and where, for the foot lock.
+    feet: PlantedFeet,
 }
 
 impl DecodeState {
@@ -39,6 +44,7 @@ impl DecodeState {
             position: Vec2::ZERO,
             heading: 0.0,
             last: None,
+            feet: PlantedFeet::default(),
         }
     }
 
@@ -109,7 +115,15 @@ impl Codebook {
             centroids,
             clips,
             blend_frames: blend_frames.min(FRAMES_PER_TOKEN),
+            foot_lock: false,
         }
+    }
+
+    /// The same codebook, decoding with planted feet pinned (`on`) or as
+    /// the entries play.
+    pub fn with_foot_lock(mut self, on: bool) -> Codebook {
+        self.foot_lock = on;
+        self
     }
 
     pub(crate) fn centroids(&self) -> &[f32] {
@@ -165,6 +179,9 @@ impl Codebook {
         let mut state = state.clone();
         for clip in tokens.iter().filter_map(|&t| self.clips.get(t as usize)) {
             self.play(clip, &mut state, &mut out);
+        }
+        if self.foot_lock {
+            lock_feet(&mut out, &mut state.feet);
         }
         (out, state)
     }
@@ -322,7 +339,7 @@ mod tests {
     #[test]
     fn decoding_in_pieces_equals_decoding_at_once() {
         let set = training_set();
-        let book = Codebook::train(&set, &small_settings());
+        let book = Codebook::train(&set, &small_settings()).with_foot_lock(true);
         let tokens = book.encode(&set[2]);
         let whole = book.decode(&tokens);
         let (head, state) = book.decode_from(&DecodeState::origin(), &tokens[..5]);

@@ -6,6 +6,7 @@ pub mod cache;
 mod codebook;
 mod demos;
 mod features;
+pub mod foot_lock;
 mod kmeans;
 #[cfg(test)]
 pub(crate) mod test_motions;

@@ -3,6 +3,7 @@
 mod common;
 
 mod event_loop;
+mod foot_lock;
 mod resume;
 
 use icmpg::mpg::{EngineHandle, Event};
