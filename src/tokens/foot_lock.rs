@@ -26,6 +26,9 @@ const PLANT_SPEED: f32 = 1.0;
 /// A planted ankle lifted this far above its resting height has left the
 /// floor, m.
 const LIFT_HEIGHT: f32 = 0.06;
+/// A planted foot whose decoded ankle moves faster than this has pushed off,
+/// m/s: letting go then, not once it is high, keeps the catch-up short.
+const RELEASE_SPEED: f32 = 1.5;
 /// A planted foot whose decoded ankle has wandered this far from its pin has
 /// stepped somewhere else, m.
 const RELEASE_DRIFT: f32 = 0.15;
@@ -98,6 +101,7 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
             foot.planted = match foot.pin {
                 Some((pin, _)) if foot.planted => {
                     lift < LIFT_HEIGHT
+                        && speed < RELEASE_SPEED
                         && planar(here - pin).length() < RELEASE_DRIFT
                         && reachable(pin)
                 }

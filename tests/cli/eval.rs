@@ -36,6 +36,27 @@ fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
     ] {
         assert!(mpg[key].is_number() && open[key].is_number(), "{key}");
     }
+    // Every fall is listed, with its prompt, segment and frame: a prompt
+    // that ran and did not succeed has falls, one that succeeded has none.
+    for v in [&mpg, &open] {
+        let falls = v["falls"].as_array().unwrap();
+        let failed = (1.0 - v["success_rate"].as_f64().unwrap()) * n as f64;
+        let fell: std::collections::BTreeSet<&str> = falls
+            .iter()
+            .map(|x| x["prompt"].as_str().unwrap())
+            .collect();
+        assert_eq!(fell.len(), failed.round() as usize, "{falls:?}");
+        assert!(
+            falls
+                .iter()
+                .all(|x| x["segment"].is_u64() && x["frame"].is_u64())
+        );
+    }
+    let rows = mpg["rows"].as_array().unwrap();
+    for row in rows {
+        let falls = row["falls"].as_array().unwrap();
+        assert_eq!(falls.is_empty(), row["success"].as_bool().unwrap(), "{row}");
+    }
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     let err = |v: &Value| v["phys_err_mm"]["total"].as_f64().unwrap();
     eprintln!(
