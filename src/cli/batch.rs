@@ -211,7 +211,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                     let mut error = None;
                     for f in &formats {
                         let path = out_dir.join(format!("{}.{f}", job.id));
-                        match write_output(&path, &outcome, &export) {
+                        match write_output(&path, &outcome, &export, &parts.simulator) {
                             Ok(()) => files.push(
                                 path.file_name()
                                     .map(|n| n.to_string_lossy().into_owned())

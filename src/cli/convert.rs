@@ -10,6 +10,7 @@ use icmpg::io::export::{Format, export};
 use icmpg::io::npz::{HUMANML3D_FPS, NpzExtras, read_amass, read_humanml3d_joints, read_npz};
 use icmpg::library::import::fit_rotations;
 use icmpg::motion::Motion;
+use icmpg::physics::Simulator;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -61,18 +62,20 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let mut settings = config.export.clone();
     settings.fps = motion.fps;
     let settings = args.export.apply(&settings);
+    let body = Simulator::new(&config.physics);
     export(
         &args.output,
         &motion,
         &NpzExtras::default(),
         None,
         &settings,
+        &body,
     )
     .with_context(|| format!("writing {}", args.output.display()))?;
     println!(
         "wrote {} ({} frames at {} fps)",
         args.output.display(),
-        icmpg::io::export::prepare(&motion, &settings)?.len(),
+        icmpg::io::export::prepare(&motion, &settings, &body)?.len(),
         settings.fps
     );
     Ok(())

@@ -6,11 +6,12 @@ use anyhow::{Context, bail};
 use icmpg::config::Config;
 use icmpg::io::ExportSettings;
 pub use icmpg::io::export::Format;
+use icmpg::io::export::MotionSource;
 use icmpg::io::rig::{RestPose, Rig};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::{Outcome, run_to_end};
 use icmpg::mpg::{Event, MpgSettings, session};
-use icmpg::physics::KinematicMetrics;
+use icmpg::physics::{KinematicMetrics, Simulator};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -96,6 +97,10 @@ impl LoopArgs {
 /// How files are written, as flags; unset ones keep the `[export]` settings.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ExportArgs {
+    /// Which motion the files hold: kinematic (as decoded) or simulated (what
+    /// the physics body did playing it back, PhysDiff's physics projection).
+    #[arg(long, value_name = "MOTION")]
+    pub motion: Option<MotionSource>,
     /// Frame rate of the files written (24, 25, 30, 50, 60, 120, ...), resampled with slerp.
     #[arg(long, value_name = "N", value_parser = parse_fps)]
     pub fps: Option<f32>,
@@ -125,6 +130,9 @@ impl ExportArgs {
     /// `settings` with these flags applied.
     pub fn apply(&self, settings: &ExportSettings) -> ExportSettings {
         let mut out = settings.clone();
+        if let Some(motion) = self.motion {
+            out.motion = motion;
+        }
         if let Some(fps) = self.fps {
             out.fps = fps;
         }
@@ -164,6 +172,9 @@ pub struct Report {
     pub r_sem: f32,
     pub success: bool,
     pub phys_err_mm: KinematicMetrics,
+    /// Phys-Err of what the physics body did playing the motion back (what
+    /// `--motion simulated` writes); null when it could not play it.
+    pub phys_err_simulated_mm: Option<KinematicMetrics>,
     pub elapsed_ms: f64,
     pub settings: MpgSettings,
     pub warnings: Vec<String>,
@@ -193,6 +204,7 @@ impl Report {
             r_sem: outcome.summary.r_sem,
             success: outcome.summary.success,
             phys_err_mm: outcome.metrics,
+            phys_err_simulated_mm: outcome.simulated_metrics,
             elapsed_ms: outcome.elapsed.as_secs_f64() * 1000.0,
             settings: s.settings.clone(),
             // The plan's approximations first, then what the run met.
@@ -228,7 +240,12 @@ pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 
 /// Write `outcome` to `path` in the format its extension names; a `.json`
 /// file holds the report.
-pub fn write_output(path: &Path, outcome: &Outcome, export: &ExportSettings) -> anyhow::Result<()> {
+pub fn write_output(
+    path: &Path,
+    outcome: &Outcome,
+    export: &ExportSettings,
+    body: &Simulator,
+) -> anyhow::Result<()> {
     let extras = icmpg::io::npz::NpzExtras {
         text: Some(outcome.session.prompt.clone()),
         tokens: Some(outcome.session.tokens()),
@@ -237,7 +254,14 @@ pub fn write_output(path: &Path, outcome: &Outcome, export: &ExportSettings) -> 
         Format::Json => Some(serde_json::to_value(Report::new(outcome))?),
         _ => None,
     };
-    icmpg::io::export::export(path, &outcome.motion, &extras, report.as_ref(), export)?;
+    icmpg::io::export::export(
+        path,
+        &outcome.motion,
+        &extras,
+        report.as_ref(),
+        export,
+        body,
+    )?;
     Ok(())
 }
 
@@ -292,17 +316,23 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     };
     let progress = (!args.json && std::io::stderr().is_terminal()).then(progress_bar);
     let rt = runtime()?;
-    let outcome = rt.block_on(run_to_end(parts, session, resume, SaveTo::DataDir, |e| {
-        if let Some(bar) = &progress {
-            show(bar, e);
-        }
-    }));
+    let outcome = rt.block_on(run_to_end(
+        parts.clone(),
+        session,
+        resume,
+        SaveTo::DataDir,
+        |e| {
+            if let Some(bar) = &progress {
+                show(bar, e);
+            }
+        },
+    ));
     if let Some(bar) = &progress {
         bar.finish_and_clear();
     }
     let outcome = outcome?;
     for path in &args.out {
-        write_output(path, &outcome, &config.export)
+        write_output(path, &outcome, &config.export, &parts.simulator)
             .with_context(|| format!("writing {}", path.display()))?;
     }
     let report = Report::new(&outcome);
@@ -354,8 +384,11 @@ fn print_human(report: &Report, outs: &[PathBuf]) {
             s.frames
         );
     }
+    let simulated = report
+        .phys_err_simulated_mm
+        .map_or_else(String::new, |m| format!(" ({:.1} mm simulated)", m.total));
     println!(
-        "{} frames at {} fps, {} tokens; R_phy {:.3}, R_sem {:.3}, {}; Phys-Err {:.1} mm",
+        "{} frames at {} fps, {} tokens; R_phy {:.3}, R_sem {:.3}, {}; Phys-Err {:.1} mm{simulated}",
         report.frames,
         report.fps,
         report.tokens.len(),

@@ -1,8 +1,8 @@
 //! The one export path: every file the tool writes from a motion (generate's
 //! `--out`, the UI's export dialog, `icmpg convert`) is written by [`export`]
-//! with the same options: format from the file's extension, frame rate,
-//! in-place, rig names, rest pose and the glTF mannequin. Which motion is
-//! passed in (kinematic, simulated) is the caller's choice.
+//! with the same options: which motion (the kinematic one, or what the
+//! physics body did playing it back), format from the file's extension, frame
+//! rate, in-place, rig names, rest pose and the glTF mannequin.
 
 use super::bvh::{BvhWriteOptions, write_bvh};
 use super::gltf::{GltfOptions, to_glb, to_gltf};
@@ -10,6 +10,7 @@ use super::npz::{NpzExtras, write_npz};
 use super::rig::{Armature, RestPose, Rig};
 use super::{IoError, LengthUnit, atomic::write_atomic};
 use crate::motion::Motion;
+use crate::physics::{RolloutRejected, Simulator};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -93,8 +94,34 @@ pub enum ExportError {
     Empty,
     #[error("{}: there is no record to write as JSON here; name the file .bvh, .npz, .glb or .gltf", path.display())]
     NoRecord { path: PathBuf },
+    #[error("the physics body cannot play this motion back: {0}")]
+    Simulation(#[from] RolloutRejected),
     #[error(transparent)]
     Io(#[from] IoError),
+}
+
+/// Which motion an export holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum MotionSource {
+    /// The motion as decoded from the chosen tokens.
+    #[default]
+    Kinematic,
+    /// What the physics body did tracking it from its first frame
+    /// (PhysDiff's physics projection): no sliding or floating the body
+    /// could not do, at the cost of some tracking error.
+    Simulated,
+}
+
+impl MotionSource {
+    pub const ALL: [MotionSource; 2] = [MotionSource::Kinematic, MotionSource::Simulated];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MotionSource::Kinematic => "kinematic",
+            MotionSource::Simulated => "simulated",
+        }
+    }
 }
 
 /// Checks an export frame rate.
@@ -115,6 +142,9 @@ fn fps_in_range<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExportSettings {
+    /// Which motion is written: "kinematic" (as decoded) or "simulated"
+    /// (what the physics body did playing it back).
+    pub motion: MotionSource,
     /// Length unit of exported BVH files: "m" or "cm".
     pub bvh_units: LengthUnit,
     /// Frame rate of exports (the tool works at 30 fps; exports are resampled,
@@ -135,6 +165,7 @@ pub struct ExportSettings {
 impl Default for ExportSettings {
     fn default() -> Self {
         ExportSettings {
+            motion: MotionSource::Kinematic,
             bvh_units: LengthUnit::M,
             fps: crate::motion::TOOL_FPS,
             in_place: false,
@@ -145,13 +176,25 @@ impl Default for ExportSettings {
     }
 }
 
-/// The motion as it is written: at the export frame rate, and without its
-/// travel over the floor when in place.
-pub fn prepare(motion: &Motion, opts: &ExportSettings) -> Result<Motion, ExportError> {
+/// The motion as it is written: kinematic or as `body` plays it back, at
+/// the export frame rate, and without its travel over the floor when in place.
+pub fn prepare(
+    motion: &Motion,
+    opts: &ExportSettings,
+    body: &Simulator,
+) -> Result<Motion, ExportError> {
     let fps = check_fps(opts.fps)?;
     if motion.is_empty() {
         return Err(ExportError::Empty);
     }
+    let simulated;
+    let motion = match opts.motion {
+        MotionSource::Kinematic => motion,
+        MotionSource::Simulated => {
+            simulated = body.project(motion)?.motion;
+            &simulated
+        }
+    };
     let mut out = if (motion.fps - fps).abs() > 1e-3 {
         motion.resample(fps)
     } else {
@@ -168,13 +211,15 @@ pub fn prepare(motion: &Motion, opts: &ExportSettings) -> Result<Motion, ExportE
 }
 
 /// Writes `motion` to `path` (atomically) in the format its extension names.
-/// `extras` go into NPZ files; `record` is what a `.json` file holds.
+/// `extras` go into NPZ files; `record` is what a `.json` file holds; `body`
+/// plays the motion back when the simulated motion is asked for.
 pub fn export(
     path: &Path,
     motion: &Motion,
     extras: &NpzExtras,
     record: Option<&serde_json::Value>,
     opts: &ExportSettings,
+    body: &Simulator,
 ) -> Result<(), ExportError> {
     let format = Format::of(path)?;
     if format == Format::Json {
@@ -185,7 +230,7 @@ pub fn export(
         let bytes = serde_json::to_vec_pretty(record).unwrap_or_default();
         return Ok(write_atomic(path, &bytes)?);
     }
-    let motion = prepare(motion, opts)?;
+    let motion = prepare(motion, opts, body)?;
     let gltf = GltfOptions { mesh: opts.mesh };
     match format {
         Format::Bvh => write_bvh(
@@ -214,7 +259,12 @@ pub fn export(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::PhysicsSettings;
     use glam::Vec3;
+
+    fn body() -> Simulator {
+        Simulator::new(&PhysicsSettings::default())
+    }
 
     fn walk(frames: usize) -> Motion {
         let mut m = Motion::standing(frames);
@@ -232,7 +282,7 @@ mod tests {
             in_place: true,
             ..ExportSettings::default()
         };
-        let out = prepare(&m, &opts).unwrap();
+        let out = prepare(&m, &opts, &body()).unwrap();
         assert_eq!(out.len(), 61);
         assert_eq!(out.fps, 60.0);
         for (f, r) in out.root.iter().enumerate() {
@@ -241,7 +291,7 @@ mod tests {
         }
         // The height is kept: frame 2 at 60 fps is frame 1 at 30.
         assert!((out.root[2].y - m.root[1].y).abs() < 1e-6);
-        let travel = prepare(&m, &ExportSettings::default()).unwrap();
+        let travel = prepare(&m, &ExportSettings::default(), &body()).unwrap();
         assert!((travel.root[30] - m.root[30]).length() < 1e-6);
     }
 
@@ -273,12 +323,51 @@ mod tests {
         let path = dir.path().join("run.json");
         let m = walk(3);
         let opts = ExportSettings::default();
-        let err = export(&path, &m, &NpzExtras::default(), None, &opts).unwrap_err();
+        let err = export(&path, &m, &NpzExtras::default(), None, &opts, &body()).unwrap_err();
         assert!(matches!(err, ExportError::NoRecord { .. }), "{err}");
         let record = serde_json::json!({"prompt": "walk"});
-        export(&path, &m, &NpzExtras::default(), Some(&record), &opts).unwrap();
+        export(
+            &path,
+            &m,
+            &NpzExtras::default(),
+            Some(&record),
+            &opts,
+            &body(),
+        )
+        .unwrap();
         let back: serde_json::Value =
             serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
         assert_eq!(back, record);
+    }
+
+    #[test]
+    fn the_simulated_motion_is_what_the_body_did_frame_for_frame() {
+        // A standing body asked to float 20 cm up and drift: the body stays
+        // on its feet, so the simulated root cannot follow all the way.
+        let mut m = Motion::standing(40);
+        for (f, r) in m.root.iter_mut().enumerate() {
+            r.y += 0.2 * (f as f32 / 39.0);
+        }
+        let kinematic = prepare(&m, &ExportSettings::default(), &body()).unwrap();
+        let opts = ExportSettings {
+            motion: MotionSource::Simulated,
+            ..ExportSettings::default()
+        };
+        let simulated = prepare(&m, &opts, &body()).unwrap();
+        assert_eq!(simulated.len(), kinematic.len());
+        assert_eq!(kinematic.root, m.root);
+        let lift = |x: &Motion| x.root[39].y - x.root[0].y;
+        assert!(
+            lift(&simulated) < 0.15,
+            "the body rose {}",
+            lift(&simulated)
+        );
+        let err = toml::from_str::<ExportSettings>("motion = \"physical\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("kinematic") && err.contains("simulated"),
+            "{err}"
+        );
     }
 }

@@ -29,6 +29,9 @@ pub struct Outcome {
     pub motion: Motion,
     /// PhysDiff's Penetrate, Float, Skate and Phys-Err of `motion`, mm.
     pub metrics: KinematicMetrics,
+    /// The same of what the physics body did playing `motion` back (the
+    /// simulated export); `None` when the body could not play it.
+    pub simulated_metrics: Option<KinematicMetrics>,
     pub elapsed: Duration,
     pub warnings: Vec<String>,
 }
@@ -54,11 +57,17 @@ pub async fn run_to_end(
             Event::Finished { summary, session } => {
                 let motion = parts.decode(&session.tokens());
                 let metrics = kinematic_metrics(&motion.joints(), motion.fps);
+                let simulated_metrics = parts
+                    .simulator
+                    .project(&motion)
+                    .ok()
+                    .map(|p| kinematic_metrics(&p.motion.joints(), p.motion.fps));
                 return Ok(Outcome {
                     session: *session,
                     summary,
                     motion,
                     metrics,
+                    simulated_metrics,
                     elapsed: started.elapsed(),
                     warnings,
                 });

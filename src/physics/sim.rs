@@ -138,6 +138,15 @@ pub struct Rollout {
     pub simulated: Motion,
 }
 
+/// A motion as the physics body played it back.
+#[derive(Debug, Clone)]
+pub struct Projection {
+    /// What the body did, one frame per frame of the motion.
+    pub motion: Motion,
+    /// Frames where the body had fallen and was stood again in the motion's pose.
+    pub resets: Vec<usize>,
+}
+
 /// The humanoid's settings and gains; rolls references out from snapshots.
 #[derive(Debug, Clone)]
 pub struct Simulator {
@@ -283,6 +292,49 @@ impl Simulator {
             assist,
             end: state,
             simulated,
+        })
+    }
+
+    /// What the body does playing `motion` back from rest in its first pose
+    /// (PhysDiff's physics projection): the rigid-body poses of one rollout
+    /// over the whole motion, as local joint rotations and root. Where the
+    /// body falls it is stood again in the motion's pose of that frame and
+    /// goes on, as PhysDiff resets its humanoid, so the result has every frame.
+    pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
+        if motion.is_empty() || motion.rotations.len() != motion.len() {
+            return Err(RolloutRejected::Empty);
+        }
+        let mut simulated = Motion {
+            fps: motion.fps,
+            root: Vec::with_capacity(motion.len()),
+            rotations: Vec::with_capacity(motion.len()),
+        };
+        let mut resets = Vec::new();
+        while simulated.len() < motion.len() {
+            let at = simulated.len();
+            if at > 0 {
+                resets.push(at);
+            }
+            let rest = motion.slice(at..motion.len());
+            let start = self.initial_state(rest.root[0], &rest.rotations[0]);
+            let run = self.rollout(&start, &rest)?;
+            // The frame the body fell in is replayed from the reset, unless
+            // it was the first (then it is kept, so every reset moves on).
+            let keep = if run.fell {
+                (run.simulated.len() - 1).max(1)
+            } else {
+                run.simulated.len()
+            };
+            simulated
+                .root
+                .extend_from_slice(&run.simulated.root[..keep]);
+            simulated
+                .rotations
+                .extend_from_slice(&run.simulated.rotations[..keep]);
+        }
+        Ok(Projection {
+            motion: simulated,
+            resets,
         })
     }
 

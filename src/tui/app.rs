@@ -1,6 +1,7 @@
 //! The UI state: what the screen shows, folded from actions by `update`.
 
 use crate::io::ExportSettings;
+use crate::io::export::MotionSource;
 use crate::io::rig::Rig;
 use crate::motion::Motion;
 use crate::mpg::{Candidate, MpgSettings, SegmentState, SegmentStatus, Session, Summary};
@@ -163,8 +164,8 @@ pub struct StepFrame {
 pub struct ExportDialog {
     pub format: ExportFormat,
     pub path: TextArea<'static>,
-    /// The file's options: frame rate, in-place and rig are chosen here, the
-    /// rest come from `[export]`.
+    /// The file's options: frame rate, in-place, rig and the motion
+    /// (kinematic or simulated) are chosen here, the rest come from `[export]`.
     pub options: ExportSettings,
     /// The choice Up/Down changes; Tab moves to the next.
     pub field: ExportField,
@@ -179,6 +180,7 @@ pub enum ExportField {
     Fps,
     InPlace,
     Rig,
+    Motion,
 }
 
 /// The frame rates the dialog steps through.
@@ -201,7 +203,8 @@ impl ExportDialog {
             ExportField::Format => ExportField::Fps,
             ExportField::Fps => ExportField::InPlace,
             ExportField::InPlace => ExportField::Rig,
-            ExportField::Rig => ExportField::Format,
+            ExportField::Rig => ExportField::Motion,
+            ExportField::Motion => ExportField::Format,
         };
     }
 
@@ -236,6 +239,9 @@ impl ExportDialog {
             }
             ExportField::InPlace => self.options.in_place = !self.options.in_place,
             ExportField::Rig => self.options.rig = cycle(&Rig::ALL, self.options.rig, forward),
+            ExportField::Motion => {
+                self.options.motion = cycle(&MotionSource::ALL, self.options.motion, forward)
+            }
         }
     }
 }
@@ -483,7 +489,7 @@ mod export_dialog_tests {
     use super::*;
 
     #[test]
-    fn the_dialog_steps_rates_in_place_and_rigs_from_the_settings() {
+    fn the_dialog_steps_rates_in_place_rigs_and_motion_from_the_settings() {
         let mut d = ExportDialog::new("/x/walk.bvh", ExportSettings::default());
         d.step(true);
         assert_eq!(d.format, ExportFormat::Npz);
@@ -500,6 +506,9 @@ mod export_dialog_tests {
         d.next_field();
         d.step(true);
         assert_eq!(d.options.rig, Rig::Mixamo);
+        d.next_field();
+        d.step(true);
+        assert_eq!(d.options.motion, MotionSource::Simulated);
         d.next_field();
         assert_eq!(d.field, ExportField::Format);
     }

@@ -518,6 +518,13 @@ fn write_export(
         text: Some(session.prompt.clone()),
         tokens: Some(tokens),
     };
-    crate::io::export::export(path, &motion, &extras, Some(&record), export)
-        .map_err(|e| e.to_string())
+    crate::io::export::export(
+        path,
+        &motion,
+        &extras,
+        Some(&record),
+        export,
+        &parts.simulator,
+    )
+    .map_err(|e| e.to_string())
 }

@@ -84,24 +84,31 @@ fn json_report_has_the_documented_fields_and_files_follow_their_extension() {
     assert_eq!(frames_line.trim(), format!("Frames: {}", tokens * 8));
     let saved: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(saved["tokens"], r["tokens"]);
-    let Some(python) = crate::common::python() else {
-        return;
-    };
-    let numpy = python
+    if let Some(files) = numpy(
+        "import sys, numpy as np; d = np.load(sys.argv[1]); print(sorted(d.files))",
+        &[&npz],
+    ) {
+        assert!(!files.is_empty());
+    }
+}
+
+/// What `script` prints run by the test venv's python with `files` as its
+/// arguments (it must succeed); `None` when there is no python here.
+fn numpy(script: &str, files: &[&std::path::Path]) -> Option<String> {
+    let python = crate::common::python()?;
+    let out = python
         .command()
-        .args([
-            "-c",
-            "import sys, numpy as np; d = np.load(sys.argv[1]); print(sorted(d.files))",
-            npz.to_str().unwrap(),
-        ])
+        .arg("-c")
+        .arg(script)
+        .args(files)
         .output()
         .expect("python runs");
     assert!(
-        numpy.status.success(),
+        out.status.success(),
         "numpy could not read the export: {}",
-        String::from_utf8_lossy(&numpy.stderr)
+        String::from_utf8_lossy(&out.stderr)
     );
-    assert!(!numpy.stdout.is_empty());
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 #[test]
@@ -202,4 +209,69 @@ fn sessions_are_listed_and_a_finished_one_resumes_to_the_same_motion() {
     let again = ok_json(&icmpg(&home, &["generate", "--resume", &id, "--json"]));
     assert_eq!(again["tokens"], first["tokens"]);
     assert_eq!(again["session"], id.as_str());
+}
+
+#[test]
+fn the_simulated_export_is_another_file_numpy_reads_with_the_phys_err_reported() {
+    let home = shared_home();
+    let dir = tempfile::tempdir().unwrap();
+    let kinematic = dir.path().join("kinematic.npz");
+    let simulated = dir.path().join("simulated.npz");
+    let first = ok_json(&icmpg(
+        &home,
+        &[
+            "generate",
+            "walk forward, then jump",
+            "--seed",
+            "4",
+            "--json",
+            "--out",
+            kinematic.to_str().unwrap(),
+        ],
+    ));
+    let id = first["session"].as_str().unwrap().to_string();
+    // The same session, written as the physics body played it back.
+    let again = ok_json(&icmpg(
+        &home,
+        &[
+            "generate",
+            "--resume",
+            &id,
+            "--json",
+            "--motion",
+            "simulated",
+            "--out",
+            simulated.to_str().unwrap(),
+        ],
+    ));
+    assert_eq!(again["tokens"], first["tokens"]);
+    assert_ne!(
+        std::fs::read(&kinematic).unwrap(),
+        std::fs::read(&simulated).unwrap(),
+        "--motion simulated wrote the same file"
+    );
+    // The report gives the Phys-Err of both motions, whichever was written.
+    let total = |r: &Value, key: &str| r[key]["total"].as_f64().unwrap();
+    for r in [&first, &again] {
+        let (k, s) = (total(r, "phys_err_mm"), total(r, "phys_err_simulated_mm"));
+        assert!(k.is_finite() && s.is_finite() && k != s, "{r}");
+    }
+    assert_eq!(first["phys_err_mm"], again["phys_err_mm"]);
+    assert_eq!(
+        first["phys_err_simulated_mm"],
+        again["phys_err_simulated_mm"]
+    );
+
+    numpy(
+        "import sys, numpy as np\n\
+         k, s = np.load(sys.argv[1]), np.load(sys.argv[2])\n\
+         assert set(k.files) == set(s.files), (k.files, s.files)\n\
+         for key in ('joints', 'poses', 'trans'):\n\
+         \x20   assert k[key].shape == s[key].shape and s[key].dtype == np.float32, key\n\
+         \x20   assert np.isfinite(s[key]).all(), key\n\
+         gap = np.linalg.norm(k['joints'] - s['joints'], axis=-1)\n\
+         assert 0 < gap.mean() < 0.5, gap.mean()\n\
+         print(f'{gap.mean() * 1000:.1f}')",
+        &[&kinematic, &simulated],
+    );
 }

@@ -107,3 +107,41 @@ fn every_broken_walk_scores_below_the_clean_one() {
         );
     }
 }
+
+#[test]
+fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
+    let sim = Simulator::new(&PhysicsSettings::default());
+    // A clean walk: one rollout, no reset, the body's own (cleaner) motion.
+    let walk = gait::reference_walk(3.0);
+    let clean = sim.project(&walk).unwrap();
+    assert!(clean.resets.is_empty(), "resets at {:?}", clean.resets);
+    assert_eq!(clean.motion.len(), walk.len());
+    assert_eq!(clean.motion.fps, walk.fps);
+    let run = roll(&sim, &walk);
+    assert_eq!(clean.motion.root, run.simulated.root);
+    // Sinking 10 cm into the floor: the body's feet stay on it.
+    let sinking = edited(&Motion::standing(60), |i, root, _| {
+        root.y -= 0.1 * (i as f32 / 20.0).min(1.0)
+    });
+    let penetrate = |m: &Motion| kinematic_metrics(&m.joints(), m.fps).penetrate;
+    let held = sim.project(&sinking).unwrap();
+    assert!(
+        penetrate(&held.motion) < 0.1 * penetrate(&sinking),
+        "penetrate {} mm simulated, {} mm asked",
+        penetrate(&held.motion),
+        penetrate(&sinking)
+    );
+    // Asked to float 60 cm up, the body falls behind; it is stood again in
+    // the motion's pose and goes on to the last frame.
+    let rising = edited(&Motion::standing(60), |i, root, _| {
+        root.y += 0.6 * (i as f32 / 20.0).min(1.0)
+    });
+    let lifted = sim.project(&rising).unwrap();
+    assert_eq!(lifted.motion.len(), rising.len());
+    let first = *lifted.resets.first().expect("the body fell and was reset");
+    assert!(first > 5, "reset at frame {first}");
+    assert!(
+        lifted.motion.root[first].distance(rising.root[first]) < 0.1,
+        "after the reset the body starts from the motion's pose"
+    );
+}

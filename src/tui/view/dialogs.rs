@@ -1,6 +1,7 @@
 //! What covers the panels: help, export, segment edit, open, quit.
 
 use super::{ViewContext, fit};
+use crate::io::export::MotionSource;
 use crate::tui::action::{ExportFormat, KeyCommand};
 use crate::tui::app::{ExportField, Overlay};
 use ratatui::Frame;
@@ -57,6 +58,16 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
             lines.push(Line::styled(
                 format!("Rig: {}", o.rig.name()),
                 focused(ExportField::Rig),
+            ));
+            lines.push(Line::styled(
+                format!(
+                    "Motion: {}",
+                    match o.motion {
+                        MotionSource::Kinematic => "kinematic (as generated)",
+                        MotionSource::Simulated => "simulated (what the physics body did)",
+                    }
+                ),
+                focused(ExportField::Motion),
             ));
             lines.push(Line::raw(""));
             lines.push(Line::raw("Path (type to change):"));
