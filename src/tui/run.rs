@@ -519,6 +519,13 @@ fn write_export(
         tokens: Some(tokens),
         props: session.props(),
     };
-    crate::io::export::export(path, &motion, &extras, Some(&record), export)
-        .map_err(|e| e.to_string())
+    crate::io::export::export(
+        path,
+        &motion,
+        &extras,
+        Some(&record),
+        export,
+        &parts.simulator,
+    )
+    .map_err(|e| e.to_string())
 }
