@@ -7,12 +7,13 @@
 //! the matched scores rounded down to 0.05: a step is re-triggered when its
 //! choice scores lower than 95 % of real motion of the asked action does
 //! against its own words. On the built-in library and motion-encoder scorer
-//! (H = 4) the matched 5th percentile is 0.04 and the mismatched median
-//! 0.15: a four-token window is too short for the scorer to tell most
-//! actions apart with confidence, so the rule gives 0.00 and a step is
-//! re-triggered only when its choice scores below zero, while a higher
-//! epsilon would re-trigger true matches (`icmpg bench mpg` prints these
-//! figures for the current parts).
+//! (H = 4) the matched 5th percentile is 0.056 and the mismatched median
+//! 0.112, so the rule gives 0.05: 97 % of true matches are kept, and a step
+//! is re-triggered when its choice scores below nearly all real motion of
+//! its action. A four-token window is still too short for the scorer to
+//! reject most near-neighbour actions (69 % of mismatches score above it),
+//! and a higher epsilon would re-trigger true matches (`icmpg bench mpg`
+//! prints these figures for the current parts).
 
 use super::parts::Parts;
 use crate::library::ActionSet;

@@ -74,7 +74,7 @@ impl Default for MpgSettings {
 }
 
 /// See `MpgSettings::epsilon`; `epsilon` tells how it was chosen.
-pub const DEFAULT_EPSILON: f32 = 0.00;
+pub const DEFAULT_EPSILON: f32 = 0.05;
 
 /// A setting that cannot take the value asked for.
 #[derive(Debug, Error, PartialEq)]

@@ -12,7 +12,7 @@ use crate::text::TextEncoder;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-const MAGIC: &[u8; 8] = b"ICMPGME\x01";
+const MAGIC: &[u8; 8] = b"ICMPGME\x02";
 const HEADER: usize = MAGIC.len() + 4 * 3;
 
 /// The encoder of the library given by its content hash and clips, from the
@@ -58,7 +58,7 @@ pub fn cache_path(
     h.update(MAGIC);
     h.update(library_hash.as_bytes());
     let recipe = format!(
-        "{WINDOW_DIM} {} {} {} {} {} {} {} {} {key_frames}",
+        "{WINDOW_DIM} {} {} {} {} {} {} {} {} {} {} {} {} {key_frames}",
         train::HIDDEN,
         train::EPOCHS,
         train::BATCH,
@@ -66,7 +66,11 @@ pub fn cache_path(
         train::TEMPERATURE,
         train::ALPHA,
         train::MU,
-        train::SEED
+        train::SEED,
+        train::WHOLE_SHARE,
+        train::SPEED_RANGE,
+        train::AMPLITUDE_RANGE,
+        train::NOISE_M
     );
     h.update(recipe.as_bytes());
     let descriptions: Vec<String> = clips.iter().map(description).collect();

@@ -11,6 +11,12 @@
 //! kept as well: "walks to the left" is to the left of where the clip (or
 //! the session) started facing, which a body that turned first and then
 //! walked straight shows only there.
+//!
+//! A window holds the pelvis-relative joints (mean and spread), their speeds
+//! and velocities, the root's velocity and turn, heights above the floor,
+//! foot contacts, and its place in the motion: the time of its centre and
+//! the pelvis height there against the motion's mean. The windows'
+//! embeddings are summed, so only these last two keep their order.
 use super::key_frames;
 use crate::motion::JointPositions;
 use crate::motion::skeleton::joint;
@@ -19,7 +25,8 @@ use glam::Vec3;
 /// Length of a key window.
 pub const WINDOW_SECONDS: f32 = 0.5;
 /// Numbers per key window.
-pub const WINDOW_DIM: usize = 3 * 21 + 3 * 21 + 21 + 3 + 1 + 1 + 4 + HEIGHT_JOINTS.len() + 2;
+pub const WINDOW_DIM: usize =
+    3 * 21 + 3 * 21 + 21 + 3 * 21 + 3 + 1 + 1 + 4 + HEIGHT_JOINTS.len() + 2 + 2;
 
 /// Joints whose height above the floor is a feature: pelvis, head, wrists, feet.
 const HEIGHT_JOINTS: [usize; 6] = [
@@ -68,12 +75,22 @@ pub fn key_window_features(
         .iter()
         .flat_map(|p| FEET.iter().map(move |&j| p[j].y))
         .fold(f32::INFINITY, f32::min);
-    key_frames(frames.len(), n)
-        .into_iter()
-        .map(|centre| {
+    let pelvis_mean = frames.iter().map(|p| p[joint::PELVIS].y).sum::<f32>() / frames.len() as f32;
+    let keys = key_frames(frames.len(), n);
+    let count = keys.len() as f32;
+    keys.into_iter()
+        .enumerate()
+        .map(|(k, centre)| {
             let lo = centre.saturating_sub(half);
             let hi = (centre + half).min(frames.len() - 1);
-            window(&frames[lo..=hi], &frames[centre], fps, floor)
+            let mut w = window(&frames[lo..=hi], &frames[centre], fps, floor);
+            // Where the window sits in the motion and how high the pelvis is
+            // against the motion's own mean: the windows' embeddings are
+            // summed, so this is what keeps the order (kneeling down versus
+            // kneeling still).
+            w[WINDOW_DIM - 2] = (k as f32 + 0.5) / count - 0.5;
+            w[WINDOW_DIM - 1] = frames[centre][joint::PELVIS].y - pelvis_mean;
+            w
         })
         .collect()
 }
@@ -111,9 +128,16 @@ fn window(
         out[at] = path * fps / steps;
         at += 1;
     }
+    // Pelvis-relative joint velocities (m/s) over the window: which way the
+    // hands and feet move (a punch goes forward, a wave goes sideways).
+    let seconds = steps / fps;
+    for (a, b) in rel[0].iter().zip(&rel[rel.len() - 1]) {
+        let d = (*b - *a) / seconds;
+        out[at..at + 3].copy_from_slice(&d.to_array());
+        at += 3;
+    }
     // Root velocity in the heading frame, its planar speed and turn rate.
     let (first, last) = (&span[0], &span[span.len() - 1]);
-    let seconds = steps / fps;
     let v = local(last[joint::PELVIS] - first[joint::PELVIS]) / seconds;
     out[at..at + 3].copy_from_slice(&v.to_array());
     out[at + 3] = v.x.hypot(v.z);
@@ -143,7 +167,8 @@ fn window(
         out[at] = down as f32 / steps;
         at += 1;
     }
-    debug_assert_eq!(at, WINDOW_DIM);
+    // The last two are the window's place in the motion, set by the caller.
+    debug_assert_eq!(at + 2, WINDOW_DIM);
     out
 }
 
@@ -152,6 +177,9 @@ mod tests {
     use super::*;
     use crate::motion::Motion;
 
+    /// Where the root velocity starts in a window.
+    const ROOT: usize = 3 * 21 + 3 * 21 + 21 + 3 * 21;
+
     #[test]
     fn standing_still_has_no_speed_and_both_feet_down() {
         let m = Motion::standing(40);
@@ -159,13 +187,13 @@ mod tests {
         assert_eq!(f.len(), 4);
         for w in &f {
             assert!(w.iter().all(|x| x.is_finite()));
-            let root = 3 * 21 + 3 * 21 + 21;
+            let root = ROOT;
             assert!(
                 w[root..root + 5].iter().all(|x| x.abs() < 1e-4),
                 "{:?}",
                 &w[root..root + 5]
             );
-            assert_eq!(&w[WINDOW_DIM - 2..], &[1.0, 1.0]);
+            assert_eq!(&w[WINDOW_DIM - 4..WINDOW_DIM - 2], &[1.0, 1.0]);
         }
         assert!(key_window_features(&[], 30.0, 4).is_empty());
     }
@@ -178,7 +206,7 @@ mod tests {
             r.x += 0.02 * i as f32;
         }
         let f = key_window_features(&m.joints(), m.fps, 2);
-        let root = 3 * 21 + 3 * 21 + 21;
+        let root = ROOT;
         assert!((f[0][root] - 0.6).abs() < 0.05, "{}", f[0][root]);
         assert!(f[0][root + 2].abs() < 0.05);
         let mirrored = key_window_features(&m.mirrored().joints(), m.fps, 2);

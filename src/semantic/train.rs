@@ -2,7 +2,9 @@
 //!
 //! Each example is a library clip, changed at random the way real motion
 //! differs from it: mirrored (with left and right swapped in its text),
-//! faster or slower, larger or smaller, jittered, and cropped. Its embedding
+//! faster or slower, larger or smaller, jittered, and cropped to a step's
+//! length or longer (or kept whole, as a segment or an imported clip is
+//! scored). The step size decays along a half cosine. Its embedding
 //! is pulled toward the text embedding of its own description and away from
 //! every other description: a softmax over all descriptions (temperature
 //! `TEMPERATURE`) plus the SemAligner hinge, `MU * max(0, ALPHA - cos(own) +
@@ -19,10 +21,23 @@ use crate::text::TextEncoder;
 use glam::Vec3;
 
 pub const HIDDEN: usize = 64;
-pub const EPOCHS: usize = 40;
+pub const EPOCHS: usize = 100;
 pub const BATCH: usize = 32;
+/// Adam's step size at the start; it falls to zero along a half cosine, so
+/// the last epochs settle instead of ending wherever a noisy step left them.
 pub const LEARNING_RATE: f32 = 3e-3;
 pub const TEMPERATURE: f32 = 0.1;
+/// Share of examples that are the whole clip rather than a crop: what a
+/// segment or an imported clip is scored as.
+pub const WHOLE_SHARE: f32 = 0.3;
+/// Time stretch of an example, up to this factor either way.
+pub const SPEED_RANGE: f32 = 1.15;
+/// Range-of-motion change of an example, up to this share either way.
+pub const AMPLITUDE_RANGE: f32 = 0.15;
+/// Per-frame jitter of every joint, m. Kept small: the velocity features
+/// are frame differences, and more jitter drowns the cadence that tells a
+/// jog from a run.
+pub const NOISE_M: f32 = 0.005;
 pub const ALPHA: f32 = 0.2;
 pub const MU: f32 = 1.0;
 pub const SEED: u64 = 0x5e3a_71c0;
@@ -179,13 +194,18 @@ impl TrainingSet {
         rng: &mut Rng,
     ) -> (Vec<[f32; WINDOW_DIM]>, usize) {
         let s = &self.sources[i];
-        let speed = rng.range(0.8, 1.25);
-        let amplitude = rng.range(0.85, 1.15);
-        let noise = 0.01;
+        let speed = rng.range(1.0 / SPEED_RANGE, SPEED_RANGE);
+        let amplitude = rng.range(1.0 - AMPLITUDE_RANGE, 1.0 + AMPLITUDE_RANGE);
+        let noise = NOISE_M;
         // Crop (in source frames), then resample by `speed`.
         let len = s.frames.len();
+        let whole = rng.range(0.0, 1.0) < WHOLE_SHARE;
         let shortest = ((MIN_CROP as f32 * speed).round() as usize).clamp(2, len);
-        let crop = shortest + rng.below(len - shortest + 1);
+        let crop = if whole {
+            len
+        } else {
+            shortest + rng.below(len - shortest + 1)
+        };
         let start = rng.below(len - crop + 1);
         let span = &s.frames[start..start + crop];
         let out_len = ((crop as f32 / speed).round() as usize).max(2);
@@ -258,7 +278,9 @@ pub fn train(set: &TrainingSet, key_frames: usize) -> MotionEncoder {
         .flat_map(|i| [(i, false), (i, true)])
         .collect();
     let mut grad = vec![0.0f32; model.param_count()];
-    for _ in 0..EPOCHS {
+    for epoch in 0..EPOCHS {
+        let progress = epoch as f32 / EPOCHS as f32;
+        adam.lr = LEARNING_RATE * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
         for i in (1..order.len()).rev() {
             order.swap(i, rng.below(i + 1));
         }
@@ -327,6 +349,8 @@ struct Adam {
     m: Vec<f32>,
     v: Vec<f32>,
     t: i32,
+    /// This epoch's step size.
+    lr: f32,
 }
 
 impl Adam {
@@ -335,6 +359,7 @@ impl Adam {
             m: vec![0.0; n],
             v: vec![0.0; n],
             t: 0,
+            lr: LEARNING_RATE,
         }
     }
 
@@ -348,7 +373,7 @@ impl Adam {
             for p in params.iter_mut() {
                 self.m[k] = B1 * self.m[k] + (1.0 - B1) * grad[k];
                 self.v[k] = B2 * self.v[k] + (1.0 - B2) * grad[k] * grad[k];
-                *p -= LEARNING_RATE * (self.m[k] / c1) / ((self.v[k] / c2).sqrt() + 1e-8);
+                *p -= self.lr * (self.m[k] / c1) / ((self.v[k] / c2).sqrt() + 1e-8);
                 k += 1;
             }
         }

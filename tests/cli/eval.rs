@@ -50,11 +50,13 @@ fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
         f(&open, "r_sem_mean"),
     );
     // Selection by simulation and words beats taking what comes: on what it
-    // maximises, R_phy + beta R_sem (beta = 1), and on R_phy and success.
-    // R_sem alone may give a little, as the rule trades it for R_phy.
+    // maximises, R_phy + beta R_sem (beta = 1), on R_phy and success, and on
+    // Phys-Err (measured 4.1 against 10.1 mm). R_sem alone may give a
+    // little, as the rule trades it for R_phy.
     let total = |v: &Value| f(v, "r_phy_mean") + f(v, "r_sem_mean");
     assert!(total(&mpg) > total(&open));
     assert!(f(&mpg, "r_phy_mean") > f(&open, "r_phy_mean"));
+    assert!(err(&mpg) < 0.8 * err(&open), "{} {}", err(&mpg), err(&open));
     assert!(f(&mpg, "success_rate") >= f(&open, "success_rate"));
 }
 

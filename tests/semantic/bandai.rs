@@ -112,7 +112,7 @@ fn bandai_clips_rank_their_own_description_first() {
         rank_own_description_first(&dir, &TextSettings::default(), "semantic-encoder");
     let share = first as f32 / clips.max(1) as f32;
     assert!(clips >= 150, "only {clips} covered clips");
-    assert!(share >= 0.35, "{share}");
+    assert!(share >= 0.45, "{share}");
     assert!(
         sides >= 20 && sides_right as f32 >= 0.9 * sides as f32,
         "{sides_right}/{sides}"

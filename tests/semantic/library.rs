@@ -137,5 +137,5 @@ fn unseen_motions_rank_their_own_action_first() {
         actions.len(),
         share * 100.0
     );
-    assert!(share >= 0.6, "{share}: {misses:?}");
+    assert!(share >= 0.95, "{share}: {misses:?}");
 }
