@@ -172,6 +172,14 @@ impl Skeleton {
         -rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min)
     }
 
+    /// Height above the floor of every joint when standing in the rest pose:
+    /// where a foot joint is when that foot stands flat.
+    pub fn sole_heights(&self) -> [f32; JOINTS] {
+        let rest = self.rest_positions();
+        let floor = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+        rest.map(|p| p.y - floor)
+    }
+
     /// Length of the bone from a joint's parent to the joint.
     pub fn bone_length(&self, joint: usize) -> f32 {
         self.offsets[joint].length()

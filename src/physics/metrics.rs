@@ -46,23 +46,12 @@ pub struct KinematicMetrics {
     pub total: f32,
 }
 
-/// Height above the floor of every joint when standing in the rest pose.
-fn sole_heights() -> [f32; JOINTS] {
-    let rest = Skeleton::smpl22().rest_positions();
-    let floor = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-    let mut out = [0.0; JOINTS];
-    for (o, p) in out.iter_mut().zip(rest.iter()) {
-        *o = p.y - floor;
-    }
-    out
-}
-
 /// Measures joint positions sampled at `fps`.
 pub fn kinematic_metrics(frames: &[JointPositions], fps: f32) -> KinematicMetrics {
     if frames.is_empty() || !fps.is_finite() || fps <= 0.0 {
         return KinematicMetrics::default();
     }
-    let soles = sole_heights();
+    let soles = Skeleton::smpl22().sole_heights();
     // Height of a foot joint above its own resting level.
     let clearance = |f: &JointPositions, j: usize| f[j].y - soles[j];
     let lowest = |f: &JointPositions| {
@@ -120,7 +109,7 @@ pub fn skate_ratio(frames: &[JointPositions], fps: f32) -> f32 {
     if frames.len() < 2 || !fps.is_finite() || fps <= 0.0 {
         return 0.0;
     }
-    let soles = sole_heights();
+    let soles = Skeleton::smpl22().sole_heights();
     let per_30fps = fps / 30.0;
     let skating = frames
         .windows(2)

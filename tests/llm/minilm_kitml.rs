@@ -150,8 +150,5 @@ fn minilm_reaches_actions_the_word_lists_do_not_name() {
     let swing = with_minilm
         .best("takes a swing with a club")
         .map(|m| m.name);
-    assert!(
-        matches!(swing.as_deref(), Some("throw" | "punch")),
-        "{swing:?}"
-    );
+    assert!(swing.as_deref() == Some("golf_swing"), "{swing:?}");
 }

@@ -12,7 +12,7 @@ fn icmpg(home: &Path, args: &[&str]) -> Output {
 fn the_report_shows_inserted_transitions_sides_and_warnings() {
     let home = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plan-cli-home");
     std::fs::create_dir_all(&home).unwrap();
-    let prompt = "sit down, then do a cartwheel, then wave with the left hand";
+    let prompt = "sit down, then juggle, then wave with the left hand";
     let out = icmpg(&home, &["generate", prompt, "--json", "--seed", "2"]);
     assert!(
         out.status.success(),
@@ -27,15 +27,15 @@ fn the_report_shows_inserted_transitions_sides_and_warnings() {
         .collect();
     assert_eq!(
         actions,
-        ["sit_down", "stand_up", "spin", "wave"],
+        ["sit_down", "stand_up", "throw", "wave"],
         "{report}"
     );
     assert_eq!(segments[1]["inserted"], true);
     assert_eq!(segments[1]["start_posture"], "sitting");
     assert_eq!(segments[0]["prop"]["kind"], "seat");
     assert_eq!(segments[3]["side"], "left");
-    let spin = "cartwheel is not in the action set; planned as spin";
-    assert_eq!(segments[2]["warnings"][0], spin);
+    let juggle = "juggle is not in the action set; planned as throw";
+    assert_eq!(segments[2]["warnings"][0], juggle);
     let warnings: Vec<&str> = report["warnings"]
         .as_array()
         .unwrap()
@@ -43,7 +43,7 @@ fn the_report_shows_inserted_transitions_sides_and_warnings() {
         .filter_map(Value::as_str)
         .collect();
     assert!(
-        warnings.contains(&format!("segment 3: {spin}").as_str()),
+        warnings.contains(&format!("segment 3: {juggle}").as_str()),
         "{warnings:?}"
     );
 }
@@ -54,17 +54,16 @@ fn a_lexicon_in_the_config_dir_is_read_and_its_errors_name_key_and_line() {
     let config = home.path().join("config");
     std::fs::create_dir_all(&config).unwrap();
     let builtin = include_str!("../../assets/lexicon.toml");
-    let broken = builtin.replacen("cartwheel = \"spin\"", "cartwheel = \"fly\"", 1);
+    let broken = builtin.replacen("juggl = \"throw\"", "juggl = \"fly\"", 1);
     std::fs::write(config.join("lexicon.toml"), &broken).unwrap();
-    let out = icmpg(home.path(), &["generate", "do a cartwheel", "--json"]);
+    let out = icmpg(home.path(), &["generate", "juggle", "--json"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    let line = 1 + broken[..broken.find("cartwheel =").unwrap()]
+    let line = 1 + broken[..broken.find("juggl =").unwrap()]
         .matches('\n')
         .count();
     assert!(
-        err.contains(&format!("lexicon.toml:{line}: key `lacking.cartwheel`"))
-            && err.contains("fly"),
+        err.contains(&format!("lexicon.toml:{line}: key `lacking.juggl`")) && err.contains("fly"),
         "{err}"
     );
 }

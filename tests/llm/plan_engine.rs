@@ -95,21 +95,36 @@ async fn lying_down_and_getting_up_stays_upright_in_physics_at_several_seeds() {
     }
 }
 
+/// Frames in which the wrist is above the head.
+fn above(joints: &[icmpg::motion::JointPositions], wrist: usize) -> usize {
+    joints
+        .iter()
+        .filter(|j| j[wrist].y > j[joint::HEAD].y)
+        .count()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_named_limb_does_it_at_several_seeds() {
     for seed in [1, 2, 3] {
         let out = run("a person waves with the left hand", seed).await;
         let joints = out.motion.joints();
-        let above = |wrist: usize| {
-            joints
-                .iter()
-                .filter(|j| j[wrist].y > j[joint::HEAD].y)
-                .count()
-        };
-        let (left, right) = (above(joint::L_WRIST), above(joint::R_WRIST));
+        let (left, right) = (
+            above(&joints, joint::L_WRIST),
+            above(&joints, joint::R_WRIST),
+        );
         assert!(
             left > 5 && left > 3 * right,
             "seed {seed}: left hand above the head {left} frames, right {right}"
+        );
+        let out = run("raises the right arm", seed).await;
+        let joints = out.motion.joints();
+        let (left, right) = (
+            above(&joints, joint::L_WRIST),
+            above(&joints, joint::R_WRIST),
+        );
+        assert!(
+            right > 5 && left == 0,
+            "seed {seed}: right hand above the head {right} frames, left {left}"
         );
         let out = run("a person kicks with the left foot", seed).await;
         let joints = out.motion.joints();

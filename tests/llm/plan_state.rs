@@ -101,20 +101,67 @@ fn side_count_and_duration_are_fields_not_words() {
     let once = p.plan_text("jump").unwrap().segments[0].frames;
     assert!(plan.segments[0].frames >= 3 * once - 8, "{plan:?}");
     assert_eq!(plan.segments[1].frames, 120);
+    // One arm named is the one-armed raise, on that side; both stay both.
+    for (prompt, action, side) in [
+        ("raises the right arm", "raise_arm", Some(Side::Right)),
+        ("raise your left hand", "raise_arm", Some(Side::Left)),
+        ("raises both arms", "raise_arms", None),
+        ("he raises his arms above his head", "raise_arms", None),
+    ] {
+        let s = &p.plan_text(prompt).unwrap().segments[0];
+        assert_eq!(
+            (s.action.as_str(), s.detail.side),
+            (action, side),
+            "{prompt}"
+        );
+    }
     // A side-less action takes no side even where one is named.
     let squat = &p.plan_text("squat on the left").unwrap().segments[0];
     assert_eq!(squat.detail.side, None);
 }
 
 #[test]
+fn caption_phrasings_of_the_newer_actions_plan_them() {
+    let p = offline();
+    for (prompt, action) in [
+        ("a person wipes the table", "wipe"),
+        ("he swings a golf club", "golf_swing"),
+        ("a person plays the violin", "play_violin"),
+        ("he plays the guitar", "play_guitar"),
+        ("someone drinks from a cup", "drink"),
+        ("a person talks on the phone", "phone_call"),
+        ("he throws a ball overhand", "throw_overhand"),
+        ("a person catches a ball", "catch"),
+        ("a person swims", "swim"),
+        ("he crawls on his hands and knees", "crawl"),
+        ("a person does a cartwheel", "cartwheel"),
+        ("he rolls forward", "forward_roll"),
+        ("a person pushes a heavy box", "push"),
+        ("he pulls a rope", "pull"),
+        ("a person stomps his left foot", "stomp"),
+        ("he salutes", "salute"),
+        ("a person claps above the head", "clap_overhead"),
+    ] {
+        let plan = p.plan_text(prompt).unwrap();
+        let chosen: Vec<&str> = plan
+            .segments
+            .iter()
+            .filter(|s| !s.detail.inserted)
+            .map(|s| s.action.as_str())
+            .collect();
+        assert_eq!(chosen, [action], "{prompt}: {plan:?}");
+    }
+    // Being pushed is still answered by steps, not by pushing.
+    let plan = p.plan_text("a person is pushed back").unwrap();
+    assert_eq!(actions(&plan), ["walk_backward"]);
+}
+
+#[test]
 fn no_clause_is_dropped_and_approximations_say_so() {
     let p = offline();
     let plan = p.plan_text("do a cartwheel").unwrap();
-    assert_eq!(actions(&plan), ["spin"]);
-    assert_eq!(
-        plan.segments[0].detail.warnings,
-        ["cartwheel is not in the action set; planned as spin"]
-    );
+    assert_eq!(actions(&plan), ["cartwheel"]);
+    assert!(plan.segments[0].detail.warnings.is_empty(), "{plan:?}");
     let plan = p.plan_text("he juggles three balls, then bows").unwrap();
     assert_eq!(actions(&plan), ["throw", "bow"]);
     assert!(

@@ -7,6 +7,9 @@
 //! travels at the speed the strides imply, flight follows g = 9.81 m/s^2
 //! between frames that take off and land, and nothing goes below the floor.
 
+mod acrobatics;
+mod footwork;
+mod gestures;
 pub mod ik;
 mod jumps;
 mod locomotion;
@@ -153,6 +156,9 @@ pub fn generate(action: &str, params: &ActionParams) -> Result<Motion, LibraryEr
         .or_else(|| upper_body::author(action, &spec))
         .or_else(|| whole_body::author(action, &spec))
         .or_else(|| postures::author(action, &spec))
+        .or_else(|| gestures::author(action, &spec))
+        .or_else(|| footwork::author(action, &spec))
+        .or_else(|| acrobatics::author(action, &spec))
         .ok_or_else(|| LibraryError::UnknownAction(action.to_string()))?;
     Ok(to_origin(motion))
 }
@@ -341,7 +347,9 @@ mod tests {
                     .iter()
                     .map(|&f| j[f].y)
                     .fold(f32::INFINITY, f32::min);
-                assert!(feet < 1.2, "{name} frame {i}: feet at {feet}");
+                // Only a body on its hands (a cartwheel) has its feet high.
+                let on_hands = j[joint::L_WRIST].y.min(j[joint::R_WRIST].y) < 0.3;
+                assert!(feet < 1.2 || on_hands, "{name} frame {i}: feet at {feet}");
             }
             // Knees flex about +X, elbows about their rest hinge (-Y on the
             // left, +Y on the right); the rest pose's small kinks allow a

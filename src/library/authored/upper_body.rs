@@ -15,7 +15,8 @@ pub(super) fn author(action: &str, spec: &Spec) -> Option<Motion> {
     Some(match action {
         "wave" => wave(spec, false),
         "wave_both_hands" => wave(spec, true),
-        "raise_arms" => raise_arms(spec),
+        "raise_arms" => raise_arms(spec, true),
+        "raise_arm" => raise_arms(spec, false),
         "clap" => clap(spec),
         "punch" => punch(spec),
         "jab_cross" => jab_cross(spec),
@@ -31,7 +32,7 @@ pub(super) fn author(action: &str, spec: &Spec) -> Option<Motion> {
 }
 
 /// A hand moved from hanging to `target` by `w` in [0, 1], elbow toward `pole`.
-fn hand_to(side: usize, target: Vec3, w: f32, pole: Vec3) -> Arm {
+pub(super) fn hand_to(side: usize, target: Vec3, w: f32, pole: Vec3) -> Arm {
     Arm::Reach {
         hand: hanging_hand(side).lerp(target, w),
         pole,
@@ -39,7 +40,7 @@ fn hand_to(side: usize, target: Vec3, w: f32, pole: Vec3) -> Arm {
 }
 
 /// The elbow pointing down and out to its own side.
-fn elbow_out(side: usize) -> Vec3 {
+pub(super) fn elbow_out(side: usize) -> Vec3 {
     Vec3::new(0.6 * outward(side), -1.0, -0.3)
 }
 
@@ -80,8 +81,9 @@ fn wave(spec: &Spec, both: bool) -> Motion {
     })
 }
 
-fn raise_arms(spec: &Spec) -> Motion {
-    let (a, e) = (spec.amp(), spec.energy());
+/// Both arms, or the working side's alone, raised straight overhead.
+fn raise_arms(spec: &Spec, both: bool) -> Motion {
+    let (a, e, side) = (spec.amp(), spec.energy(), spec.side());
     stand(spec, |u, _, b| {
         let up = window(u, 0.05, 0.4, 0.7, 0.98);
         let arm = Arm::Angles {
@@ -90,7 +92,13 @@ fn raise_arms(spec: &Spec) -> Motion {
             elbow: 0.2 - 0.1 * up,
             twist: 0.0,
         };
-        b.arms = [arm; 2];
+        if both {
+            b.arms = [arm; 2];
+        } else {
+            b.arms[side] = arm;
+            // The trunk gives a little toward the other side.
+            b.spine.lean = -0.05 * up * outward(side);
+        }
         b.spine.bend = -0.08 * up;
         b.neck.bend = -0.2 * up;
     })

@@ -189,6 +189,14 @@ impl Reader {
             } else {
                 self.stem(word)
             };
+            // "is pushed", "gets pushed": done to the body, not by it.
+            let passive = word.ends_with("ed")
+                && i >= 1
+                && PASSIVE_AUXILIARIES.contains(&words[i - 1].as_str());
+            let stemmed = match l.passive.get(&stemmed) {
+                Some(read) if passive => read.clone(),
+                _ => stemmed,
+            };
             let source = after_from && l.directions.contains(&stemmed);
             after_from = false;
             if source {
@@ -357,6 +365,10 @@ const SIDE_MISS: f32 = 0.3;
 const BAG: f32 = 0.2;
 /// A clause naming a side fits an action that takes one ("his left hand").
 const SIDED_FIT: f32 = 0.3;
+/// Words before a participle that make it passive.
+const PASSIVE_AUXILIARIES: [&str; 12] = [
+    "is", "are", "was", "were", "be", "been", "being", "get", "gets", "got", "getting", "gotten",
+];
 /// Who a clause is about, when it says so before its verb.
 const PRONOUNS: [&str; 8] = ["he", "she", "they", "someone", "somebody", "i", "we", "you"];
 /// Least cosine between a clause and an action's text for the encoder to

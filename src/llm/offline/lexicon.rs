@@ -61,6 +61,9 @@ pub struct Lexicon {
     pub phrases: Vec<(Vec<String>, Vec<String>)>,
     /// Stem of a motion the set lacks to the action planned instead.
     pub lacking: BTreeMap<String, Lacking>,
+    /// Stem of a verb whose passive ("is pushed") says what is done to the
+    /// body, to the stem that passive reads as.
+    pub passive: BTreeMap<String, String>,
 }
 
 #[derive(Deserialize)]
@@ -78,6 +81,8 @@ struct File {
     phrases: BTreeMap<String, Spanned<String>>,
     #[serde(default)]
     lacking: BTreeMap<String, Spanned<String>>,
+    #[serde(default)]
+    passive: BTreeMap<String, Spanned<String>>,
 }
 
 impl Lexicon {
@@ -191,6 +196,13 @@ impl Lexicon {
                 _ => return Err(error(value.span().start, &name, "must be one word".into())),
             };
         }
+        for (key, value) in &file.passive {
+            let (name, _) = key_words("passive", key, value, Some(1))?;
+            match words(&name, value)?.as_slice() {
+                [one] => lexicon.passive.insert(key.clone(), one.clone()),
+                _ => return Err(error(value.span().start, &name, "must be one word".into())),
+            };
+        }
         for (key, value) in &file.also {
             let (name, _) = key_words("also", key, value, Some(1))?;
             lexicon.also.insert(key.clone(), words(&name, value)?);
@@ -252,7 +264,8 @@ mod tests {
         assert_eq!(lexicon.same["stood"], "stand");
         assert_eq!(lexicon.also["wait"], ["stand", "still"]);
         assert!(lexicon.together.iter().any(|(p, _)| p == &["get", "up"]));
-        assert_eq!(lexicon.lacking["cartwheel"].action, "spin");
+        assert_eq!(lexicon.lacking["juggl"].action, "throw");
+        assert_eq!(lexicon.passive["push"], "stagger");
         for typo in ["huiman", "perfom"] {
             assert!(!lexicon.stopwords.contains(typo), "{typo}");
         }
