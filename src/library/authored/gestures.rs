@@ -72,22 +72,24 @@ fn golf_swing(spec: &Spec) -> Motion {
         (0.15, Vec3::new(0.0, 0.8, 0.32)),
         (0.45, Vec3::new(0.33 * o * a.min(1.2), 1.42, 0.08)),
         (0.62, Vec3::new(0.02 * o, 0.8, 0.33)),
-        (0.82, Vec3::new(-0.33 * o * a.min(1.2), 1.45, 0.08)),
-        (1.0, Vec3::new(-0.3 * o, 1.38, 0.12)),
+        (0.8, Vec3::new(-0.33 * o * a.min(1.2), 1.45, 0.08)),
+        (0.9, Vec3::new(-0.3 * o, 1.38, 0.12)),
+        (1.0, Vec3::new(0.0, 0.8, 0.32)),
     ];
     let turn = [
         (0.0, Vec3::ZERO),
         (0.15, Vec3::ZERO),
         (0.45, Vec3::X * 0.85 * o),
         (0.62, Vec3::X * -0.1 * o),
-        (0.82, Vec3::X * -0.95 * o),
-        (1.0, Vec3::X * -0.8 * o),
+        (0.8, Vec3::X * -0.95 * o),
+        (0.9, Vec3::X * -0.8 * o),
+        (1.0, Vec3::ZERO),
     ];
     stand(spec, |u, _, b| {
         let address = window(u, 0.0, 0.12, 0.88, 1.0);
         let hold = ((u - 0.1) / 0.78).clamp(0.0, 1.0);
         let (_, p) = reps(hold, n);
-        let swing = if (0.1..0.88).contains(&u) { p } else { 0.0 };
+        let swing = p;
         let hands = keyed(&grip, swing);
         let twist = keyed(&turn, swing).x * e.min(1.2);
         for side in [LEFT, RIGHT] {
@@ -211,8 +213,8 @@ fn phone_call(spec: &Spec) -> Motion {
         b.arms[s] = hand_to(s, ear, w, Vec3::new(0.5 * o, -1.0, 0.7));
         b.arms[1 - s] = Arm::angles(0.15 + 0.2 * w * e.min(1.3), 0.15, 0.3 + 0.6 * w);
         b.neck.lean = 0.12 * o * w;
-        b.neck.turn = 0.25 * a * w * (TAU * t * pace / 5.0).sin();
-        b.pelvis.x = 0.02 * a * w * (TAU * t * pace / 6.0).sin();
+        b.neck.turn = 0.25 * a * w * o * (TAU * t * pace / 5.0).sin();
+        b.pelvis.x = 0.02 * a * w * o * (TAU * t * pace / 6.0).sin();
     })
 }
 
