@@ -172,10 +172,12 @@ impl Skeleton {
         -rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min)
     }
 
-    /// Height of a joint above the floor when standing in the rest pose (an
-    /// ankle's sole height).
-    pub fn rest_height(&self, joint: usize) -> f32 {
-        self.rest_positions()[joint].y + self.standing_pelvis_height()
+    /// Height above the floor of every joint when standing in the rest pose:
+    /// where a foot joint is when that foot stands flat.
+    pub fn sole_heights(&self) -> [f32; JOINTS] {
+        let rest = self.rest_positions();
+        let floor = rest.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+        rest.map(|p| p.y - floor)
     }
 
     /// Length of the bone from a joint's parent to the joint.

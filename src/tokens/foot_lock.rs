@@ -83,8 +83,8 @@ impl PlantedFeet {
 pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> {
     let mut contacts = Vec::with_capacity(motion.len());
     let skel = Skeleton::smpl22();
-    let rest_ankle = skel.rest_height(joint::L_ANKLE);
-    let rest_toe = skel.rest_height(joint::L_FOOT);
+    let rest_ankle = skel.sole_heights()[joint::L_ANKLE];
+    let rest_toe = skel.sole_heights()[joint::L_FOOT];
     let dt = 1.0 / motion.fps.max(1.0);
     for (root, pose) in motion.root.iter().zip(motion.rotations.iter_mut()) {
         let (pos, rot) = global_transforms(skel, *root, pose);
@@ -244,7 +244,7 @@ mod tests {
         }
         let ankle = foot_path(&locked, joint::R_ANKLE);
         assert!(
-            (ankle[10].y - Skeleton::smpl22().rest_height(joint::R_ANKLE)).abs() < 0.002,
+            (ankle[10].y - Skeleton::smpl22().sole_heights()[joint::R_ANKLE]).abs() < 0.002,
             "on the floor"
         );
     }
