@@ -637,7 +637,9 @@ impl ActionIndex {
         let at = words
             .iter()
             .position(|w| !lexicon.stopwords.contains(*w) && !is_subject(w))?;
-        let commanded = at == 0;
+        // "do a cartwheel", "perform an arabesque": the light verb commands,
+        // the word after it is the motion.
+        let commanded = at == 0 || words[..at].iter().any(|w| lexicon.light_verbs.contains(*w));
         let after_subject = words[..at].iter().any(|w| is_subject(w));
         let verb = words[at];
         if !(commanded || after_subject) || !self.reader.is_unknown(verb) {

@@ -290,13 +290,19 @@ mod tests {
     #[test]
     fn a_verb_nothing_knows_is_planned_as_the_closest_action_with_a_warning() {
         let p = planner();
-        for text in ["he moonwalks, then waves", "moonwalk, then wave"] {
+        for text in [
+            "he moonwalks, then waves",
+            "moonwalk, then wave",
+            "do an arabesque, then wave",
+            "perform a moonwalk, then wave",
+        ] {
             let plan = p.plan_text(text).unwrap();
             assert_eq!(plan.segments.len(), 2, "{text}: {plan:?}");
             assert_eq!(plan.segments[1].action, "wave");
             let warning = plan.segments[0].detail.warnings.join(" ");
+            let asked = if text.contains("arabesque") { "arabesque" } else { "moonwalk" };
             assert!(
-                warning.contains("moonwalk") && warning.contains(&plan.segments[0].action),
+                warning.contains(asked) && warning.contains(&plan.segments[0].action),
                 "{text}: {warning}"
             );
         }
