@@ -299,7 +299,8 @@ mod tests {
     fn new_labels_become_actions_and_known_ones_join_the_built_in_set() {
         let active = ActiveLibrary::combine(vec![("studio".into(), studio())]).unwrap();
         let builtin = ActionSet::builtin();
-        assert_eq!(active.actions.len(), builtin.len() + 2);
+        // `golf swing` is a built-in action now: only `slash` is new.
+        assert_eq!(active.actions.len(), builtin.len() + 1);
         let slash = active.actions.get("slash").expect("slash is an action");
         assert_eq!(slash.verb, "slashes");
         assert_eq!(slash.category, LIBRARY_CATEGORY);
@@ -307,7 +308,7 @@ mod tests {
         assert!(ActionSet::parse(&toml::to_string(&active.actions).unwrap()).is_ok());
         assert_eq!(
             active.actions.get("golf_swing").unwrap().verb,
-            "golf swings"
+            "swings a golf club"
         );
         let tags: Vec<Option<&str>> = active.tagged.iter().map(|c| c.action.as_deref()).collect();
         assert_eq!(

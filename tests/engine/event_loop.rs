@@ -72,21 +72,21 @@ async fn a_prompt_runs_to_its_planned_length_and_is_saved() {
 async fn the_same_seed_gives_the_same_motion_and_another_seed_another() {
     let a = collect(&mut Engine::run(
         parts(),
-        fresh("he jumps", 5),
+        fresh("walk forward, then jump", 5),
         false,
         SaveTo::Nowhere,
     ))
     .await;
     let b = collect(&mut Engine::run(
         parts(),
-        fresh("he jumps", 5),
+        fresh("walk forward, then jump", 5),
         false,
         SaveTo::Nowhere,
     ))
     .await;
     let c = collect(&mut Engine::run(
         parts(),
-        fresh("he jumps", 6),
+        fresh("walk forward, then jump", 6),
         false,
         SaveTo::Nowhere,
     ))

@@ -49,8 +49,5 @@ fn each_foot_lock_setting_changes_the_decoded_motion() {
         locked.penetrate <= decoded.penetrate && locked.float < decoded.float,
         "{locked:?} vs {decoded:?}"
     );
-    assert!(
-        locked.total < decoded.total,
-        "{locked:?} vs {decoded:?}"
-    );
+    assert!(locked.total < decoded.total, "{locked:?} vs {decoded:?}");
 }

@@ -300,7 +300,11 @@ mod tests {
             assert_eq!(plan.segments.len(), 2, "{text}: {plan:?}");
             assert_eq!(plan.segments[1].action, "wave");
             let warning = plan.segments[0].detail.warnings.join(" ");
-            let asked = if text.contains("arabesque") { "arabesque" } else { "moonwalk" };
+            let asked = if text.contains("arabesque") {
+                "arabesque"
+            } else {
+                "moonwalk"
+            };
             assert!(
                 warning.contains(asked) && warning.contains(&plan.segments[0].action),
                 "{text}: {warning}"
