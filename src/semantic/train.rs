@@ -20,7 +20,7 @@ use crate::rng::Rng;
 use crate::text::TextEncoder;
 use glam::Vec3;
 
-pub const HIDDEN: usize = 64;
+pub const HIDDEN: usize = 96;
 pub const EPOCHS: usize = 100;
 pub const BATCH: usize = 32;
 /// Adam's step size at the start; it falls to zero along a half cosine, so

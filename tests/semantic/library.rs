@@ -137,8 +137,5 @@ fn unseen_motions_rank_their_own_action_first() {
         actions.len(),
         share * 100.0
     );
-    // 68 of 72 (94.4 %) with the 72-action library; the one-arm and
-    // two-arm raise, run and jog, and reach/point against lift are the
-    // near pairs.
-    assert!(share >= 0.93, "{share}: {misses:?}");
+    assert!(share >= 0.95, "{share}: {misses:?}");
 }
