@@ -3,17 +3,18 @@
 //! Every labelled library clip is cut into windows of `horizon` tokens (what
 //! one step appends) and each window is scored against every phrasing of its
 //! own action ("matched") and against the first phrasing of the next action in
-//! the action set ("mismatched"). `DEFAULT_EPSILON` is the 5th percentile of
-//! the matched scores rounded down to 0.05: a step is re-triggered when its
+//! the action set ("mismatched"). The rule: epsilon is the 5th percentile of
+//! the matched scores rounded down to 0.05, so a step is re-triggered when its
 //! choice scores lower than 95 % of real motion of the asked action does
-//! against its own words. On the built-in library and motion-encoder scorer
-//! (H = 4) the matched 5th percentile is 0.056 and the mismatched median
-//! 0.112, so the rule gives 0.05: 97 % of true matches are kept, and a step
-//! is re-triggered when its choice scores below nearly all real motion of
-//! its action. A four-token window is still too short for the scorer to
-//! reject most near-neighbour actions (69 % of mismatches score above it),
-//! and a higher epsilon would re-trigger true matches (`icmpg bench mpg`
-//! prints these figures for the current parts).
+//! against its own words. `DEFAULT_EPSILON` is 0.05, what the rule gave for
+//! the motion-encoder scorer on the 54-action library (matched 5th percentile
+//! 0.056, mismatched median 0.112). On the 72-action library with the 96-unit
+//! encoder the matched 5th percentile is 0.004 and the mismatched median
+//! 0.058, so the rule would give 0.00; 0.05 still keeps 93 % of true matches
+//! and re-triggers 49 % of mismatches. A four-token window is too short for
+//! the scorer to reject most near-neighbour actions, and a higher epsilon
+//! would re-trigger true matches (`icmpg bench mpg` prints these figures for
+//! the current parts).
 
 use super::parts::Parts;
 use crate::library::ActionSet;
