@@ -145,10 +145,13 @@ impl Parts {
         // A sentence model's embeddings of the action set and the labels are
         // the same every run: kept on disk, they cost a read, not seconds.
         let remembered = match (&config.text.encoder, cache_dir) {
-            (crate::text::EncoderKind::Builtin, _) | (_, None) => None,
+            (crate::text::EncoderKind::Builtin, _) => None,
             (_, Some(dir)) => Some(Arc::new(crate::text::RememberedEncoder::new(
                 encoder.clone(),
                 dir,
+            ))),
+            (_, None) => Some(Arc::new(crate::text::RememberedEncoder::in_memory(
+                encoder.clone(),
             ))),
         };
         let encoder: Arc<dyn crate::text::TextEncoder> = match &remembered {

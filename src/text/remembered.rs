@@ -1,21 +1,23 @@
-//! Embeddings kept on disk between runs, per encoder: a sentence model takes
-//! seconds to embed an action set and a library's labels, and they are the
-//! same texts every time. The file sits in the user cache dir under a hash of
-//! the encoder's fingerprint; one that does not read back exactly is ignored
-//! and written anew.
+//! Embeddings remembered, per encoder: a plan or a step asks for the same
+//! texts again, and a sentence model takes seconds to embed an action set and
+//! a library's labels, the same texts every run. With a cache dir they are
+//! kept on disk between runs, in a file under a hash of the encoder's
+//! fingerprint; one that does not read back exactly is ignored and written
+//! anew.
 use super::TextEncoder;
 use crate::io::sealed;
 use sha2::{Digest, Sha256};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 const MAGIC: &[u8; 8] = b"ICMPGTE\x01";
 
-/// An encoder whose embeddings are read from and saved to a file.
+/// An encoder whose embeddings are remembered, and read from and saved to a
+/// file when it has one.
 pub struct RememberedEncoder {
     inner: Arc<dyn TextEncoder>,
-    path: PathBuf,
+    path: Option<PathBuf>,
     memory: Mutex<Memory>,
 }
 
@@ -36,11 +38,20 @@ impl RememberedEncoder {
             .unwrap_or_default();
         RememberedEncoder {
             inner,
-            path,
+            path: Some(path),
             memory: Mutex::new(Memory {
                 embeddings,
                 fresh: 0,
             }),
+        }
+    }
+
+    /// `inner` remembering in memory only (no cache dir to keep a file in).
+    pub fn in_memory(inner: Arc<dyn TextEncoder>) -> RememberedEncoder {
+        RememberedEncoder {
+            inner,
+            path: None,
+            memory: Mutex::default(),
         }
     }
 
@@ -53,12 +64,15 @@ impl RememberedEncoder {
         self.len() == 0
     }
 
-    pub fn path(&self) -> &Path {
-        &self.path
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
     }
 
     /// Writes the file when texts were embedded since it was read.
     pub fn save(&self) -> Result<(), crate::io::IoError> {
+        let Some(path) = &self.path else {
+            return Ok(());
+        };
         let bytes = {
             let mut memory = self.memory();
             if memory.fresh == 0 {
@@ -67,13 +81,13 @@ impl RememberedEncoder {
             memory.fresh = 0;
             to_bytes(&memory.embeddings, self.inner.dim())
         };
-        if let Some(folder) = self.path.parent() {
+        if let Some(folder) = path.parent() {
             std::fs::create_dir_all(folder).map_err(|source| crate::io::IoError::Write {
                 path: folder.to_path_buf(),
                 source,
             })?;
         }
-        crate::io::atomic::write_atomic(&self.path, &bytes)
+        crate::io::atomic::write_atomic(path, &bytes)
     }
 
     fn memory(&self) -> std::sync::MutexGuard<'_, Memory> {
@@ -100,39 +114,36 @@ impl TextEncoder for RememberedEncoder {
             .unwrap_or_else(|| vec![0.0; self.dim()])
     }
 
+    /// Each text the memory lacks goes to the encoder once, all in one batch.
     fn encode_batch(&self, texts: &[&str]) -> Vec<Vec<f32>> {
-        let known: Vec<Option<Vec<f32>>> = {
+        let missing: Vec<&str> = {
             let memory = self.memory();
+            let mut asked = HashSet::new();
             texts
                 .iter()
-                .map(|t| memory.embeddings.get(*t).cloned())
+                .copied()
+                .filter(|t| !memory.embeddings.contains_key(*t) && asked.insert(*t))
                 .collect()
         };
-        let missing: Vec<&str> = texts
-            .iter()
-            .zip(&known)
-            .filter(|(_, k)| k.is_none())
-            .map(|(t, _)| *t)
-            .collect();
-        if missing.is_empty() {
-            return known.into_iter().flatten().collect();
-        }
-        let embedded = self.inner.encode_batch(&missing);
-        let mut memory = self.memory();
-        for (text, v) in missing.iter().zip(&embedded) {
-            if memory
-                .embeddings
-                .insert(text.to_string(), v.clone())
-                .is_none()
-            {
-                memory.fresh += 1;
+        let memory = if missing.is_empty() {
+            self.memory()
+        } else {
+            let embedded = self.inner.encode_batch(&missing);
+            let mut memory = self.memory();
+            for (text, v) in missing.iter().zip(embedded) {
+                if memory.embeddings.insert(text.to_string(), v).is_none() {
+                    memory.fresh += 1;
+                }
             }
-        }
-        let mut embedded = embedded.into_iter();
-        known
-            .into_iter()
-            .map(|k| {
-                k.or_else(|| embedded.next())
+            memory
+        };
+        texts
+            .iter()
+            .map(|t| {
+                memory
+                    .embeddings
+                    .get(*t)
+                    .cloned()
                     .unwrap_or_else(|| vec![0.0; self.inner.dim()])
             })
             .collect()
@@ -226,7 +237,7 @@ mod tests {
         let embedded = cached.encode_batch(&texts);
         assert_eq!(first.asked.load(Ordering::SeqCst), 3);
         cached.save().unwrap();
-        assert!(cached.path().is_file());
+        assert!(cached.path().is_some_and(Path::is_file));
 
         let second = counting();
         let again = RememberedEncoder::new(second.clone(), dir.path());
@@ -247,10 +258,11 @@ mod tests {
         let cached = RememberedEncoder::new(counting(), dir.path());
         cached.encode("he bows");
         cached.save().unwrap();
-        let mut bytes = std::fs::read(cached.path()).unwrap();
+        let file = cached.path().unwrap();
+        let mut bytes = std::fs::read(file).unwrap();
         let middle = bytes.len() / 2;
         bytes[middle] ^= 0x40;
-        std::fs::write(cached.path(), &bytes).unwrap();
+        std::fs::write(file, &bytes).unwrap();
 
         let encoder = counting();
         let reread = RememberedEncoder::new(encoder.clone(), dir.path());
@@ -285,5 +297,22 @@ mod tests {
         let other = RememberedEncoder::new(Arc::new(Other(counting())), dir.path());
         assert!(other.is_empty());
         assert_ne!(other.path(), cached.path());
+    }
+
+    #[test]
+    fn without_a_cache_dir_texts_asked_again_are_remembered_in_memory() {
+        let encoder = counting();
+        let remembered = RememberedEncoder::in_memory(encoder.clone());
+        let first = remembered.encode_batch(&["he waves", "he bows", "he waves"]);
+        assert_eq!(
+            encoder.asked.load(Ordering::SeqCst),
+            2,
+            "one text asked twice"
+        );
+        assert_eq!(first[0], first[2]);
+        assert_eq!(remembered.encode("he bows"), first[1]);
+        assert_eq!(encoder.asked.load(Ordering::SeqCst), 2);
+        assert!(remembered.path().is_none());
+        remembered.save().unwrap();
     }
 }

@@ -2,20 +2,15 @@
 //! (all-MiniLM-L6-v2 and its kin): `config.json`, `model.safetensors` and
 //! `tokenizer.json`, with the pooling of `1_Pooling/config.json` (mean when
 //! the folder has none). Each sentence runs unpadded through the BERT
-//! forward pass; embeddings are L2-normalised and remembered, so the texts a
-//! plan or a step asks for again cost nothing.
+//! forward pass; embeddings are L2-normalised. Remembering texts asked for
+//! again is `RememberedEncoder`'s work, which wraps every sentence model.
 use super::bert::{Bert, BertConfig, BertError, mean_rows};
 use super::{TextEncoder, normalize};
 use rayon::prelude::*;
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// The files a model folder must hold.
 pub const REQUIRED_FILES: [&str; 3] = ["config.json", "model.safetensors", "tokenizer.json"];
-
-/// Embeddings remembered before the memory starts over.
-const REMEMBERED: usize = 8192;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SentenceError {
@@ -108,7 +103,6 @@ pub struct SentenceEncoder {
     bert: Bert,
     tokenizer: tokenizers::Tokenizer,
     pooling: Pooling,
-    remembered: Mutex<HashMap<String, Vec<f32>>>,
     fingerprint: String,
 }
 
@@ -155,7 +149,6 @@ impl SentenceEncoder {
             bert,
             tokenizer,
             pooling,
-            remembered: Mutex::new(HashMap::new()),
         })
     }
 
@@ -175,7 +168,7 @@ impl SentenceEncoder {
         Ok((enc.get_ids().to_vec(), enc.get_type_ids().to_vec()))
     }
 
-    /// One sentence through the model, not remembered.
+    /// One sentence through the model.
     pub fn try_encode(&self, text: &str) -> Result<Vec<f32>, SentenceError> {
         let (ids, types) = self.tokenize(text)?;
         if ids.is_empty() {
@@ -184,10 +177,6 @@ impl SentenceEncoder {
         let mut v = self.pooling.pool(&self.bert.forward(&ids, &types));
         normalize(&mut v);
         Ok(v)
-    }
-
-    fn remembered(&self) -> std::sync::MutexGuard<'_, HashMap<String, Vec<f32>>> {
-        self.remembered.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 
@@ -224,40 +213,18 @@ impl TextEncoder for SentenceEncoder {
             .unwrap_or_else(|| vec![0.0; self.dim()])
     }
 
-    /// Texts seen before come from memory; the rest run in parallel. A
-    /// text the tokenizer refuses embeds as zeros with a warning.
+    /// The texts run in parallel. A text the tokenizer refuses embeds as
+    /// zeros with a warning.
     fn encode_batch(&self, texts: &[&str]) -> Vec<Vec<f32>> {
-        let known: Vec<Option<Vec<f32>>> = {
-            let memory = self.remembered();
-            texts.iter().map(|t| memory.get(*t).cloned()).collect()
-        };
-        let fresh: Vec<(usize, Vec<f32>)> = known
-            .iter()
-            .enumerate()
-            .filter(|(_, k)| k.is_none())
-            .map(|(i, _)| i)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|i| {
-                let v = self.try_encode(texts[i]).unwrap_or_else(|e| {
+        texts
+            .par_iter()
+            .map(|text| {
+                self.try_encode(text).unwrap_or_else(|e| {
                     tracing::warn!("{e}");
                     vec![0.0; self.dim()]
-                });
-                (i, v)
+                })
             })
-            .collect();
-        let mut out = known;
-        if !fresh.is_empty() {
-            let mut memory = self.remembered();
-            if memory.len() + fresh.len() > REMEMBERED {
-                memory.clear();
-            }
-            for (i, v) in fresh {
-                memory.insert(texts[i].to_string(), v.clone());
-                out[i] = Some(v);
-            }
-        }
-        out.into_iter().map(Option::unwrap_or_default).collect()
+            .collect()
     }
 }
 

@@ -148,8 +148,10 @@ fn sentence_model(
         .map(|v| v[0])
         .sum::<f32>();
     let batch = t.elapsed().as_secs_f64();
+    let memory = icmpg::text::RememberedEncoder::in_memory(Arc::new(encoder));
+    memory.encode_batch(&texts);
     let remembered = time(args.runs, || {
-        *sink += encoder
+        *sink += memory
             .encode_batch(&texts)
             .iter()
             .map(|v| v[0])
