@@ -1,4 +1,5 @@
-//! A seat fitted to a motion that sits above the floor carries the body.
+//! A seat fitted to a motion that sits above the floor carries the body, and
+//! a box fitted to a step-up carries the feet that stand on it.
 
 use crate::mean;
 use icmpg::library::authored::{ActionParams, generate};
@@ -76,4 +77,70 @@ fn a_seat_fitted_to_the_sitting_height_carries_the_body() {
         (pelvis - rest).abs() < 0.03,
         "pelvis at {pelvis}, seated at {rest}"
     );
+}
+
+/// The built-in actions one after another, each starting where the one
+/// before ended.
+fn chained(actions: &[&str]) -> Motion {
+    let mut out: Option<Motion> = None;
+    for action in actions {
+        let next = generate(action, &ActionParams::default()).unwrap();
+        out = Some(match out {
+            None => next,
+            Some(m) => m.concat(&next, 0),
+        });
+    }
+    out.expect("at least one action")
+}
+
+#[test]
+fn a_chair_carries_the_body_sitting_on_it_waiting_and_standing_up() {
+    let m = chained(&["sit_chair", "sit_chair_idle", "rise_from_chair"]);
+    let seat = props::fit(PropKind::Seat, &m).expect("the motion sits still");
+    assert!(
+        (0.4..0.5).contains(&seat.size[1]),
+        "a chair's seat, not the floor: {} m",
+        seat.size[1]
+    );
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let without = roll(&sim, &m, None);
+    let with = roll(&sim, &m, Some(&seat));
+    assert!(!with.fell, "the body fell sitting on the chair");
+    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
+    // The idle: after sitting down, before rising.
+    let sit = generate("sit_chair", &ActionParams::default())
+        .unwrap()
+        .len();
+    let idle = sit..sit
+        + generate("sit_chair_idle", &ActionParams::default())
+            .unwrap()
+            .len();
+    let assist = |r: &Rollout| mean(&r.assist[idle.clone()]);
+    let drop = |r: &Rollout| {
+        idle.clone()
+            .map(|i| m.root[i].y - r.simulated.root[i].y)
+            .fold(0.0f32, f32::max)
+    };
+    eprintln!(
+        "seated: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the chair); fell without: {}",
+        assist(&without),
+        assist(&with),
+        drop(&without),
+        drop(&with),
+        without.fell
+    );
+    assert!(
+        drop(&with) < 0.04,
+        "the seat holds the pelvis up: {}",
+        drop(&with)
+    );
+    assert!(
+        without.fell || assist(&with) < 0.5 * assist(&without),
+        "the seat, not the assist, bears the weight: {} with, {} without",
+        assist(&with),
+        assist(&without)
+    );
+    // Standing up leaves the seat behind: the body ends upright.
+    let end = with.simulated.root.last().unwrap().y;
+    assert!(end > 0.85, "the body stood up: pelvis at {end}");
 }

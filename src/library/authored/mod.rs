@@ -16,6 +16,7 @@ mod locomotion;
 mod lower_body;
 pub mod pose;
 mod postures;
+mod step_up;
 mod steps;
 mod upper_body;
 mod whole_body;
@@ -159,6 +160,7 @@ pub fn generate(action: &str, params: &ActionParams) -> Result<Motion, LibraryEr
         .or_else(|| gestures::author(action, &spec))
         .or_else(|| footwork::author(action, &spec))
         .or_else(|| acrobatics::author(action, &spec))
+        .or_else(|| step_up::author(action, &spec))
         .ok_or_else(|| LibraryError::UnknownAction(action.to_string()))?;
     Ok(to_origin(motion))
 }
@@ -303,8 +305,10 @@ fn to_origin(motion: Motion) -> Motion {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::llm::PropKind;
     use crate::motion::{FOOT_JOINTS, joint};
-    use crate::physics::metrics::kinematic_metrics;
+    use crate::physics::metrics::{kinematic_metrics, kinematic_metrics_on};
+    use crate::physics::props;
 
     fn every_clip() -> Vec<(String, Motion)> {
         let mut out = Vec::new();
@@ -371,7 +375,14 @@ mod tests {
                     assert!(angle < 2.7, "{name}: joint {j} folds {angle} rad");
                 }
             }
-            let k = kinematic_metrics(&m.joints(), m.fps);
+            // A step-up stands on the box it is made for.
+            let boxes: Vec<_> = name
+                .starts_with("step_up")
+                .then(|| props::fit(PropKind::Box, &m))
+                .flatten()
+                .into_iter()
+                .collect();
+            let k = kinematic_metrics_on(&m.joints(), m.fps, &boxes);
             assert!(k.total < 5.0, "{name}: {k:?}");
         }
     }
