@@ -144,3 +144,49 @@ fn a_chair_carries_the_body_sitting_on_it_waiting_and_standing_up() {
     let end = with.simulated.root.last().unwrap().y;
     assert!(end > 0.85, "the body stood up: pelvis at {end}");
 }
+
+#[test]
+fn a_box_fitted_to_a_step_up_carries_the_feet_standing_on_it() {
+    let m = generate("step_up", &ActionParams::default()).unwrap();
+    let step = props::fit(PropKind::Box, &m).expect("the feet stand above the floor");
+    assert!(
+        (0.25..0.35).contains(&step.size[1]),
+        "the box is {} m high",
+        step.size[1]
+    );
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let without = roll(&sim, &m, None);
+    let with = roll(&sim, &m, Some(&step));
+    assert!(!with.fell, "the body fell off the box");
+    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
+    // Both feet on the box: from the trailing foot's landing to the lead
+    // foot's leaving (phases 0.47 to 0.6 of the clip).
+    let n = m.len() as f32;
+    let on_top = (0.49 * n) as usize..(0.59 * n) as usize;
+    let assist = |r: &Rollout| mean(&r.assist[on_top.clone()]);
+    let drop = |r: &Rollout| {
+        on_top
+            .clone()
+            .map(|i| m.root[i].y - r.simulated.root[i].y)
+            .fold(0.0f32, f32::max)
+    };
+    eprintln!(
+        "on the box: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the box); fell without: {}",
+        assist(&without),
+        assist(&with),
+        drop(&without),
+        drop(&with),
+        without.fell
+    );
+    assert!(
+        drop(&with) < 0.05,
+        "the box holds the body up: {}",
+        drop(&with)
+    );
+    assert!(
+        without.fell || assist(&with) < 0.5 * assist(&without),
+        "the box, not the assist, bears the weight: {} with, {} without",
+        assist(&with),
+        assist(&without)
+    );
+}

@@ -305,7 +305,6 @@ fn to_origin(motion: Motion) -> Motion {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::llm::PropKind;
     use crate::motion::{FOOT_JOINTS, joint};
     use crate::physics::metrics::{kinematic_metrics, kinematic_metrics_on};
     use crate::physics::props;
@@ -375,14 +374,14 @@ mod tests {
                     assert!(angle < 2.7, "{name}: joint {j} folds {angle} rad");
                 }
             }
-            // A step-up stands on the box it is made for.
-            let boxes: Vec<_> = name
-                .starts_with("step_up")
-                .then(|| props::fit(PropKind::Box, &m))
-                .flatten()
+            // Measured on the prop the motion is made for (a step-up's box).
+            let made_for: Vec<_> = ActionSet::builtin()
+                .iter()
+                .find(|def| name.starts_with(&format!("{}_", def.name)) && def.prop.is_some())
+                .and_then(|def| props::fit(def.prop?, &m))
                 .into_iter()
                 .collect();
-            let k = kinematic_metrics_on(&m.joints(), m.fps, &boxes);
+            let k = kinematic_metrics_on(&m.joints(), m.fps, &made_for);
             assert!(k.total < 5.0, "{name}: {k:?}");
         }
     }
