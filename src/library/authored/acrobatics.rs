@@ -154,24 +154,12 @@ fn crawl_track(
     let mut since = f32::NEG_INFINITY;
     let mut lift = begin + offset * period;
     while lift + swing <= end {
-        plants.push(Plant {
-            start: since,
-            end: lift,
-            spot,
-            heading: 0.0,
-            pitch: 0.0,
-        });
+        plants.push(Plant::flat(since, lift, spot));
         spot.z += stride;
         since = lift + swing;
         lift += period;
     }
-    plants.push(Plant {
-        start: since,
-        end: f32::INFINITY,
-        spot,
-        heading: 0.0,
-        pitch: 0.0,
-    });
+    plants.push(Plant::flat(since, f32::INFINITY, spot));
     FootTrack::new(plants, 0.07)
 }
 

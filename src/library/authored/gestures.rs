@@ -227,18 +227,11 @@ fn throw_overhand(spec: &Spec) -> Motion {
     let dur = spec.duration();
     let home = Vec3::new(0.1 * outward(lead), 0.0, 0.0);
     let ahead = home + Vec3::Z * 0.32 * a.min(1.2);
-    let plant = |start, end, spot| Plant {
-        start,
-        end,
-        spot,
-        heading: 0.0,
-        pitch: 0.0,
-    };
     let step = FootTrack::new(
         vec![
-            plant(f32::NEG_INFINITY, 0.05 * dur, home),
-            plant(0.2 * dur, 0.85 * dur, ahead),
-            plant(0.97 * dur, f32::INFINITY, home),
+            Plant::flat(f32::NEG_INFINITY, 0.05 * dur, home),
+            Plant::flat(0.2 * dur, 0.85 * dur, ahead),
+            Plant::flat(0.97 * dur, f32::INFINITY, home),
         ],
         0.08,
     );

@@ -53,11 +53,8 @@ fn squat(spec: &Spec) -> Motion {
 /// A foot that steps from `home` to `away` and back (`back` false: stays).
 fn step_out(home: Vec3, away: Vec3, times: [f32; 4], back: bool, heading: f32) -> FootTrack {
     let plant = |start, end, spot| Plant {
-        start,
-        end,
-        spot,
         heading,
-        pitch: 0.0,
+        ..Plant::flat(start, end, spot)
     };
     let mut plants = vec![
         plant(f32::NEG_INFINITY, times[0], home),
@@ -202,22 +199,15 @@ fn kick(spec: &Spec) -> Motion {
     let advance = 0.35 * a;
     let stance = Vec3::new(home.x, home.y, home.z - 0.3 * a);
     let per = spec.duration() / n as f32;
-    let plant = |start, end, ankle: Vec3| Plant {
-        start,
-        end,
-        spot: ankle,
-        heading: 0.0,
-        pitch: 0.0,
-    };
     let forward = |k: usize| Vec3::Z * advance * k as f32;
     let kicking: Vec<FootTrack> = (0..n)
         .map(|k| {
             let t = |f: f32| (k as f32 + f) * per;
             FootTrack::new(
                 vec![
-                    plant(f32::NEG_INFINITY, t(0.08), home + forward(k)),
-                    plant(t(0.18), t(0.26), stance + forward(k)),
-                    plant(t(0.78), f32::INFINITY, home + forward(k + 1)),
+                    Plant::flat(f32::NEG_INFINITY, t(0.08), home + forward(k)),
+                    Plant::flat(t(0.18), t(0.26), stance + forward(k)),
+                    Plant::flat(t(0.78), f32::INFINITY, home + forward(k + 1)),
                 ],
                 0.06,
             )
@@ -228,8 +218,8 @@ fn kick(spec: &Spec) -> Motion {
             let t = |f: f32| (k as f32 + f) * per;
             FootTrack::new(
                 vec![
-                    plant(f32::NEG_INFINITY, t(0.8), other + forward(k)),
-                    plant(t(0.95), f32::INFINITY, other + forward(k + 1)),
+                    Plant::flat(f32::NEG_INFINITY, t(0.8), other + forward(k)),
+                    Plant::flat(t(0.95), f32::INFINITY, other + forward(k + 1)),
                 ],
                 0.06,
             )

@@ -16,6 +16,19 @@ pub struct Plant {
     pub pitch: f32,
 }
 
+impl Plant {
+    /// A flat foot facing +Z.
+    pub fn flat(start: f32, end: f32, spot: Vec3) -> Plant {
+        Plant {
+            start,
+            end,
+            spot,
+            heading: 0.0,
+            pitch: 0.0,
+        }
+    }
+}
+
 /// Where one foot is over time.
 #[derive(Debug, Clone)]
 pub struct FootTrack {
@@ -108,13 +121,7 @@ mod tests {
 
     #[test]
     fn planted_feet_hold_still_and_swings_lift_off() {
-        let plant = |start, end, z| Plant {
-            start,
-            end,
-            spot: Vec3::new(0.1, 0.0, z),
-            heading: 0.0,
-            pitch: 0.0,
-        };
+        let plant = |start, end, z| Plant::flat(start, end, Vec3::new(0.1, 0.0, z));
         let mut track = FootTrack::new(vec![plant(0.0, 0.5, 0.0), plant(1.0, 1.5, 0.7)], 0.1);
         track.heel_off = 0.3;
         let a = track.at(0.1).ankle;

@@ -88,25 +88,12 @@ fn dance(spec: &Spec) -> Motion {
             _ => (RIGHT, step),
         };
         let t = k as f32 * beat;
-        let plant = |start, end, spot| Plant {
-            start,
-            end,
-            spot,
-            heading: 0.0,
-            pitch: 0.0,
-        };
-        plants[foot].push(plant(since[foot], t, spots[foot]));
+        plants[foot].push(Plant::flat(since[foot], t, spots[foot]));
         spots[foot].x += shift;
         since[foot] = t + 0.6 * beat;
     }
     for s in 0..2 {
-        plants[s].push(Plant {
-            start: since[s],
-            end: f32::INFINITY,
-            spot: spots[s],
-            heading: 0.0,
-            pitch: 0.0,
-        });
+        plants[s].push(Plant::flat(since[s], f32::INFINITY, spots[s]));
     }
     let tracks = [
         FootTrack::new(plants[LEFT].clone(), 0.07),
