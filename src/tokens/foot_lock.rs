@@ -5,8 +5,11 @@
 //! down (at its resting height, so it neither floats nor sinks) and keeps the
 //! orientation it landed with, so the toes stay put too. The leg reaches the
 //! pin by two-bone IK from the hip (the pelvis, spine and arms are left as
-//! they are). The IK leg is blended in over `BLEND_IN_FRAMES` after touch-down
-//! and out over `BLEND_OUT_FRAMES` after lift-off, so nothing pops.
+//! they are). The IK leg is blended in over `BLEND_IN_FRAMES` after touch-down.
+//! After lift-off the pin first catches up with the decoded ankle, rising as
+//! it rises but slower than a skating foot while it is still on the floor (a
+//! foot sliding back to where the decoded leg went is skating too), and the
+//! IK leg fades out over `BLEND_OUT_FRAMES` once it has caught up.
 //!
 //! The pass is causal: each frame depends only on frames before it, carried
 //! in `PlantedFeet`, so locking a motion in pieces gives the frames of
@@ -32,13 +35,30 @@ const RELEASE_SPEED: f32 = 1.5;
 /// A planted foot whose decoded ankle has wandered this far from its pin has
 /// stepped somewhere else, m.
 const RELEASE_DRIFT: f32 = 0.15;
-/// Frames over which the IK leg fades in after touch-down: the pin starts
+/// Frames over which the IK leg fades in after touch-down (the pin starts
 /// where the foot is, so only the little the foot would still slide is
-/// taken up, and fast.
+/// taken up, and fast), and over which a released pin rises to the decoded
+/// ankle's height.
 const BLEND_IN_FRAMES: f32 = 2.0;
-/// Frames over which the IK leg fades out after lift-off, when the foot
-/// catches up with where the decoded leg has taken it.
+/// Frames over which the IK leg fades out once the released pin has caught
+/// up.
 const BLEND_OUT_FRAMES: f32 = 4.0;
+/// A released pin with its ankle or toes this close to their resting height
+/// is still on the floor, m: the skate ratio's contact height.
+const FLOOR_BAND: f32 = 0.05;
+/// A released pin on the floor moves toward the decoded ankle no faster than
+/// this, m/s: under the speed at which a foot on the floor skates (0.5 m/s
+/// in GMD's skate ratio, 0.75 in ours).
+const FLOOR_CATCH_UP_SPEED: f32 = 0.45;
+/// Share of the gap to the decoded ankle a released pin off the floor closes
+/// each frame (a swing foot moves fast; this keeps it from popping).
+const AIR_CATCH_UP: f32 = 0.6;
+/// A released pin this close to the decoded ankle has caught up, m.
+const CAUGHT_UP: f32 = 0.01;
+/// A released pin this far behind the decoded ankle cannot follow it (the
+/// decoded foot slides away on the floor faster than the pin may): the leg
+/// fades out from where it is, m.
+const GIVE_UP: f32 = 0.3;
 /// The pinned ankle may lie this much beyond the straight leg from the hip
 /// (the leg then stops just short of it); farther, the body has walked away
 /// from the foot, m.
@@ -58,6 +78,8 @@ struct Foot {
     pin: Option<(Vec3, Quat)>,
     /// Whether the foot is on the floor now (the pin fades out once not).
     planted: bool,
+    /// Frames since the foot lifted off, while its pin catches up.
+    released: f32,
     /// How much of the IK leg is used, 0..=1.
     weight: f32,
     /// The decoded ankle of the frame before, for its speed.
@@ -98,6 +120,9 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
             let shin = skel.bone_length(ankle);
             let reachable = |pin: Vec3| pin.distance(pos[hip]) <= thigh + shin + REACH_SLACK;
             let lift = here.y - rest_ankle;
+            let down = Vec3::new(here.x, rest_ankle, here.z);
+            let lands = lift < PLANT_HEIGHT && speed < PLANT_SPEED && reachable(down);
+            let was_planted = foot.planted;
             foot.planted = match foot.pin {
                 Some((pin, _)) if foot.planted => {
                     lift < LIFT_HEIGHT
@@ -105,37 +130,53 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
                         && planar(here - pin).length() < RELEASE_DRIFT
                         && reachable(pin)
                 }
-                // Fading out: the foot plants again once it has let go, so
-                // the pin never jumps while the IK leg is in use.
-                Some(_) => false,
-                None => {
-                    let down = Vec3::new(here.x, rest_ankle, here.z);
-                    let plants = lift < PLANT_HEIGHT && speed < PLANT_SPEED && reachable(down);
-                    if plants {
-                        foot.pin = Some((down, yaw_of(rot[ankle])));
-                    }
-                    plants
-                }
+                // Catching up: the foot plants again once its pin is where
+                // the decoded ankle is, so the pin never jumps while the IK
+                // leg is in use.
+                Some((pin, _)) => lands && planar(here - pin).length() < CAUGHT_UP,
+                None => lands,
             };
-            let step = if foot.planted {
-                1.0 / BLEND_IN_FRAMES
-            } else {
-                -1.0 / BLEND_OUT_FRAMES
-            };
-            foot.weight = (foot.weight + step).clamp(0.0, 1.0);
-            let Some((pin, pin_yaw)) = foot.pin else {
-                continue;
-            };
-            if foot.weight <= 0.0 {
-                foot.pin = None;
-                continue;
+            if foot.planted && !(was_planted && foot.pin.is_some()) {
+                foot.pin = Some((down, yaw_of(rot[ankle])));
             }
+            let Some((pin, pin_yaw)) = foot.pin else {
+                foot.weight = 0.0;
+                continue;
+            };
             // The foot keeps the heading it landed with (so its toes do not
             // swivel) and rolls heel to toe as decoded; its ankle rises as
             // far as that roll needs to keep the toes on the floor.
             let foot_rot = pin_yaw * yaw_of(rot[ankle]).inverse() * rot[ankle];
             let toe_drop = (foot_rot * skel.offsets[toe]).y;
-            let pin = Vec3::new(pin.x, rest_ankle.max(rest_toe - toe_drop), pin.z);
+            let floor = rest_ankle.max(rest_toe - toe_drop);
+            let pin = if foot.planted {
+                foot.released = 0.0;
+                foot.weight = (foot.weight + 1.0 / BLEND_IN_FRAMES).min(1.0);
+                Vec3::new(pin.x, floor, pin.z)
+            } else {
+                foot.released += 1.0;
+                let rise = smoothstep((foot.released / BLEND_IN_FRAMES).min(1.0));
+                let y = floor + (here.y - floor).max(0.0) * rise;
+                let on_floor = y - rest_ankle < FLOOR_BAND || y + toe_drop - rest_toe < FLOOR_BAND;
+                let gap = planar(here - pin);
+                let step = if on_floor {
+                    gap.clamp_length_max(FLOOR_CATCH_UP_SPEED * dt)
+                } else {
+                    gap * AIR_CATCH_UP
+                };
+                let caught_up = (gap - step).length() < CAUGHT_UP;
+                let moved = if caught_up { here } else { pin + step };
+                if caught_up || gap.length() > GIVE_UP {
+                    foot.weight -= 1.0 / BLEND_OUT_FRAMES;
+                }
+                if foot.weight <= 0.0 {
+                    foot.weight = 0.0;
+                    foot.pin = None;
+                    continue;
+                }
+                foot.pin = Some((Vec3::new(moved.x, rest_ankle, moved.z), pin_yaw));
+                Vec3::new(moved.x, y, moved.z)
+            };
             // The knee bends the way it bends in the decoded frame.
             let bend = pos[knee] - (pos[hip] + here) * 0.5;
             let pole = if bend.length_squared() > 1e-6 {
@@ -201,6 +242,7 @@ pub fn grounded_share<'a>(motions: impl IntoIterator<Item = &'a Motion>) -> f32 
 mod tests {
     use super::*;
     use crate::motion::{JOINTS, TOOL_FPS};
+    use crate::physics::metrics::{SKATE_RATIO_HEIGHT_M, SKATE_RATIO_STEP_M};
 
     /// Standing on the right leg while the pelvis glides `slide` m a frame
     /// along +Z (the decoded planted foot skates with it), the left foot
@@ -285,6 +327,29 @@ mod tests {
             for w in locked.rotations.windows(2) {
                 let speed = w[0][j].angle_between(w[1][j]) * TOOL_FPS;
                 assert!(speed < 6.0, "joint {j} turns at {speed} rad/s");
+            }
+        }
+    }
+
+    #[test]
+    fn a_released_foot_does_not_skate_back_along_the_floor() {
+        // The hip walks away from the pinned right foot until it lets go;
+        // the decoded foot is far ahead by then, on the floor.
+        let raw = gliding(60, 0.012);
+        let mut locked = raw.clone();
+        let contacts = lock_feet(&mut locked, &mut PlantedFeet::default());
+        assert!(contacts.iter().skip_while(|c| !c[1]).any(|c| !c[1]));
+        let soles = Skeleton::smpl22().sole_heights();
+        let skating = SKATE_RATIO_STEP_M * 30.0;
+        for j in [joint::R_ANKLE, joint::R_FOOT] {
+            let path = foot_path(&locked, j);
+            for (i, w) in path.windows(2).enumerate() {
+                let low = w[0].y.max(w[1].y) - soles[j] < SKATE_RATIO_HEIGHT_M;
+                let speed = planar(w[1] - w[0]).length() * TOOL_FPS;
+                assert!(
+                    !low || speed < skating,
+                    "joint {j} skates at {speed} m/s in frame {i}"
+                );
             }
         }
     }
