@@ -8,6 +8,16 @@
 //! Bandai walks it tipped the body over (walk-left_normal mean R 0.69 -> 0.19
 //! at gain 1.5; at 3 substeps x 4 iterations walk_normal fell), as real gait
 //! keeps its weight ahead of the capture point the feedback pulled it to.
+//!
+//! On the Bandai clips the gain hardly matters (run family assist share 0.72
+//! at gain 0, 0.73 at 1, 0.75 at 4), and most of the assist that fast motion
+//! needs is force on the pelvis in the horizontal (run 0.43 of 0.73, the
+//! vertical part near zero) plus torque (0.29): the legs do not push the body
+//! along. Swinging the stance legs against the pelvis's horizontal lag behind
+//! the reference made it worse (half the lag added to each stance leg's
+//! hip-to-ankle vector: walk assist 0.42 -> 0.47, run 0.73 -> 0.77), and so
+//! did leaving flight to the body alone (the assist off whenever nothing
+//! touches: 8 of 11 runs fell).
 
 use crate::motion::{JOINTS, Pose, Skeleton, joint};
 use glam::{Quat, Vec3};

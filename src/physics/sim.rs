@@ -139,6 +139,9 @@ pub struct Rollout {
     /// Assist wrench per simulated frame, in units of body weight (force / m g
     /// plus torque / (m g x 1 m)).
     pub assist: Vec<f32>,
+    /// The force part of `assist` (force / m g), which moves the pelvis; the
+    /// rest is the torque that turns it. Balance work reads where the help goes.
+    pub assist_force: Vec<f32>,
     /// The state after the last simulated frame.
     pub end: SimState,
     /// What the body really did, one frame per simulated frame.
@@ -258,6 +261,7 @@ impl Simulator {
 
         let mut rewards = vec![0.0; n];
         let mut assist = Vec::with_capacity(n);
+        let mut assist_force = Vec::with_capacity(n);
         let mut simulated = Motion {
             fps,
             root: Vec::with_capacity(n),
@@ -282,7 +286,9 @@ impl Simulator {
                 &(),
                 &(),
             );
-            assist.push(measured_assist(&state, &params));
+            let (force, torque) = measured_assist(&state, &params);
+            assist.push(force + torque);
+            assist_force.push(force);
             let error =
                 measure(&state, &targets, i).ok_or(RolloutRejected::Diverged { frame: i })?;
             let (root, pose) = state.pose();
@@ -298,6 +304,7 @@ impl Simulator {
             rewards,
             fell,
             assist,
+            assist_force,
             end: state,
             simulated,
         })
@@ -394,18 +401,21 @@ fn move_anchor(state: &mut SimState, targets: &Reference, i: usize) {
     }
 }
 
-/// The assist the last step needed, in units of body weight: force / m g plus
+/// The assist the last step needed, in units of body weight: force / m g and
 /// torque / (m g x 1 m), from the spring's motor impulses of the last substep.
-fn measured_assist(state: &SimState, params: &IntegrationParameters) -> f32 {
+fn measured_assist(state: &SimState, params: &IntegrationParameters) -> (f32, f32) {
     let Some(spring) = state.joints.get(state.handles.assist) else {
-        return 0.0;
+        return (0.0, 0.0);
     };
     let substep = params.dt / params.num_solver_iterations as f32;
     let impulse = |axes: [JointAxis; 3]| {
         Vec3::from_array(axes.map(|a| spring.data.motors[a as usize].impulse)).length()
     };
     let weight = BODY_MASS * GRAVITY;
-    (impulse(LINEAR) / weight + impulse(ANGULAR) / (weight * ASSIST_LEVER)) / substep
+    (
+        impulse(LINEAR) / (weight * substep),
+        impulse(ANGULAR) / (weight * ASSIST_LEVER * substep),
+    )
 }
 
 /// Rolls every candidate from the same snapshot, in parallel. Each rollout has

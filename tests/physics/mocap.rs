@@ -42,11 +42,13 @@ fn pelvis_drop_g(m: &Motion) -> f32 {
 }
 
 /// What tracking one clip did: mean R, the assist's share of the work (its
-/// impulse over the clip as a fraction of body weight times duration) and
-/// whether the body fell.
+/// impulse over the clip as a fraction of body weight times duration), the
+/// part of it that was force on the pelvis (the rest turned it) and whether
+/// the body fell.
 struct Tracked {
     mean_r: f32,
     assist_share: f32,
+    assist_force: f32,
     fell: bool,
 }
 
@@ -61,20 +63,32 @@ fn tracks(sim: &Simulator, name: &str, motion: &Motion) -> Tracked {
     let t = Tracked {
         mean_r: mean(&run.rewards),
         assist_share: mean(&run.assist),
+        assist_force: mean(&run.assist_force),
         fell: run.fell,
     };
     eprintln!(
-        "{name}: {} frames, mean R {:.3}, assist share {:.3}{}",
+        "{name}: {} frames, mean R {:.3}, assist share {:.3} (force {:.3}){}",
         motion.len(),
         t.mean_r,
         t.assist_share,
+        t.assist_force,
         if t.fell { ", FELL" } else { "" }
     );
     t
 }
 
-/// Tracks every BVH clip of `dir` and prints mean R and assist share per
-/// family (the file name up to its style and take, e.g. `walk-back`); returns
+/// Sums over the clips of one family.
+#[derive(Default)]
+struct Family {
+    clips: usize,
+    mean_r: f32,
+    assist_share: f32,
+    assist_force: f32,
+    falls: usize,
+}
+
+/// Tracks every BVH clip of `dir` and prints mean R and assist share (and its
+/// force part) per family (the file name up to its style and take, e.g. `walk-back`); returns
 /// the grounded clips tracked and the names of those that fell.
 fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>) {
     let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
@@ -86,7 +100,7 @@ fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>
     };
     files.sort();
     let sim = Simulator::new(&PhysicsSettings::default());
-    let mut families: BTreeMap<String, (usize, f32, f32, usize)> = BTreeMap::new();
+    let mut families: BTreeMap<String, Family> = BTreeMap::new();
     let mut grounded = 0;
     let mut falls = Vec::new();
     for path in &files {
@@ -104,20 +118,24 @@ fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>
         grounded += 1;
         let t = tracks(&sim, &name, &motion);
         let f = families.entry(family(&name)).or_default();
-        f.0 += 1;
-        f.1 += t.mean_r;
-        f.2 += t.assist_share;
+        f.clips += 1;
+        f.mean_r += t.mean_r;
+        f.assist_share += t.assist_share;
+        f.assist_force += t.assist_force;
         if t.fell {
-            f.3 += 1;
+            f.falls += 1;
             falls.push(name);
         }
     }
-    for (family, (n, r, assist, fell)) in &families {
-        let n_f = *n as f32;
+    for (family, f) in &families {
+        let n = f.clips as f32;
         eprintln!(
-            "family {family:24} clips {n:3}  mean R {:.3}  assist share {:.3}  falls {fell}",
-            r / n_f,
-            assist / n_f
+            "family {family:24} clips {:3}  mean R {:.3}  assist share {:.3} (force {:.3})  falls {}",
+            f.clips,
+            f.mean_r / n,
+            f.assist_share / n,
+            f.assist_force / n,
+            f.falls
         );
     }
     (grounded, falls)
