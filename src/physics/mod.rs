@@ -61,6 +61,12 @@ impl Default for PhysicsSettings {
             // 3 x 4 would take 0.61 of the instructions per frame and, with
             // the balance feedback, track the walks better, but standing
             // then settles below R_phy 0.95 (mean R 0.952; 0.971 here).
+            // Every cheaper pair fails a tracking test (instructions per
+            // frame relative to 4 x 8; Bandai falls, 8 here): 4 x 6 (0.88)
+            // 13; 4 x 4 (0.76) 13; 3 x 8 (0.79) 8 but a built-in walk
+            // falls; 3 x 6 (0.70) 13; 2 x 12 (0.71) 6 but the seat no longer
+            // carries the body; 2 x 8 (0.59) 9 and standing 0.947. Without
+            // rapier's stabilization iteration (0.95) 14 fall.
             substeps: 4,
             solver_iterations: 8,
             joint_stiffness: 1000.0,
