@@ -92,7 +92,30 @@ async fn the_same_seed_gives_the_same_motion_and_another_seed_another() {
     ))
     .await;
     assert_eq!(finished(&a).tokens(), finished(&b).tokens());
-    assert_ne!(finished(&a).tokens(), finished(&c).tokens());
+    assert_eq!(proposals(&a), proposals(&b));
+    // The seed reaches the generator: another seed proposes other candidates.
+    // The kept motion may still agree, as the best candidate of a step can be
+    // the same demonstration played from where the segment stands (seeds 5 to
+    // 8 keep the same tokens for this prompt).
+    assert_ne!(proposals(&a), proposals(&c));
+}
+
+/// Every candidate's tokens by segment, step and index.
+fn proposals(events: &[Event]) -> Vec<(usize, usize, usize, Vec<icmpg::tokens::Token>)> {
+    let mut all: Vec<_> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::CandidateScored {
+                segment,
+                step,
+                index,
+                candidate,
+            } => Some((*segment, *step, *index, candidate.tokens.clone())),
+            _ => None,
+        })
+        .collect();
+    all.sort();
+    all
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
