@@ -96,8 +96,12 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         },
         (None, None) => configured,
     };
-    let encoder: Arc<dyn TextEncoder> = icmpg::text::encoder_from_settings(&settings, actions)
-        .context("building the text encoder")?;
+    // The training phrasings are embedded for the projection and again as
+    // both aligners' index, and the held-out ones once per aligner.
+    let encoder: Arc<dyn TextEncoder> = Arc::new(icmpg::text::RememberedEncoder::in_memory(
+        icmpg::text::encoder_from_settings(&settings, actions)
+            .context("building the text encoder")?,
+    ));
     let (train, held_out) = split(actions);
     anyhow::ensure!(
         !train.is_empty() && !held_out.is_empty(),
