@@ -1,7 +1,7 @@
 //! The atomic action set: the verbs the planner may use and the library authors,
 //! shipped as data in `assets/actions.toml`.
 
-use crate::llm::Posture;
+use crate::llm::{Posture, PropKind};
 use serde::{Deserialize, Serialize};
 use std::sync::LazyLock;
 
@@ -54,6 +54,10 @@ pub struct Action {
     /// Holding its posture: what a wait, a rest or a hold becomes there.
     #[serde(default)]
     pub idle: bool,
+    /// The prop the motion is made for (the box a step-up stands on, the
+    /// chair a sit sits on); none when left out.
+    #[serde(default)]
+    pub prop: Option<PropKind>,
 }
 
 impl Action {

@@ -248,6 +248,7 @@ fn new_action<'a>(name: &str, label: &str, clips: impl Iterator<Item = &'a Clip>
         start: Default::default(),
         end: Default::default(),
         idle: false,
+        prop: None,
     }
 }
 

@@ -39,10 +39,21 @@ impl Segment {
 pub enum Posture {
     #[default]
     Standing,
+    /// On the floor.
     Sitting,
+    /// On a chair's seat, the feet on the floor.
+    Seated,
     Kneeling,
     Crouching,
     Lying,
+}
+
+impl Posture {
+    /// Sitting on something, the floor or a chair: the seat under the body
+    /// carries its weight.
+    pub fn sits(self) -> bool {
+        matches!(self, Posture::Sitting | Posture::Seated)
+    }
 }
 
 /// The limb side a one-sided action uses.

@@ -14,7 +14,7 @@ use super::handle::{COMMAND_CAPACITY, EVENT_CAPACITY, EngineHandle};
 use super::parts::Parts;
 use super::session;
 use super::types::{Command, Event, SegmentState, Session};
-use crate::llm::{GenerateRequest, Plan, Posture, Prop, PropKind};
+use crate::llm::{GenerateRequest, Plan, Prop, PropKind};
 use crate::motion::Motion;
 use crate::physics::{SimState, props, r_phy, token_rewards};
 use crate::tokens::{DecodeState, FRAMES_PER_TOKEN, Token};
@@ -82,10 +82,13 @@ struct Snapshot {
 impl Snapshot {
     /// The prop `segment` still needs fitted to its motion: the seat it sits
     /// down on or the box it steps onto, once; a segment that starts seated
-    /// sits on the seat already there.
+    /// sits on the seat already in the world, or fits it when sitting down
+    /// never sat still long enough to place it.
     fn prop_to_fit(&self, segment: usize, state: &SegmentState) -> Option<(usize, PropKind)> {
-        let kind = state.detail.prop?.kind;
-        let seated = kind == PropKind::Seat && state.detail.start_posture == Posture::Sitting;
+        let prop = state.detail.prop?;
+        let kind = prop.kind;
+        let in_world = self.props.iter().any(|(_, p)| *p == prop);
+        let seated = kind == PropKind::Seat && state.detail.start_posture.sits() && in_world;
         let placed = self.props.iter().any(|(s, _)| *s == segment);
         (!seated && !placed).then_some((segment, kind))
     }

@@ -5,7 +5,7 @@ use super::driver::{Engine, SaveTo};
 use super::parts::Parts;
 use super::types::{Event, Session, Summary};
 use crate::motion::Motion;
-use crate::physics::{KinematicMetrics, kinematic_metrics};
+use crate::physics::{KinematicMetrics, kinematic_metrics, kinematic_metrics_on};
 use crate::tokens::FRAMES_PER_TOKEN;
 use glam::Vec3;
 use serde::Serialize;
@@ -109,7 +109,8 @@ pub async fn run_to_end(
             }
             Event::Finished { summary, session } => {
                 let motion = parts.decode(&session.tokens());
-                let metrics = kinematic_metrics(&motion.joints(), motion.fps);
+                let props = session.props();
+                let metrics = kinematic_metrics_on(&motion.joints(), motion.fps, &props);
                 let drift = Drift::measure(&session, &motion, &ends);
                 let simulated_metrics = parts
                     .simulator

@@ -1,6 +1,7 @@
 //! Kinematic physics metrics after PhysDiff (Yuan et al.), on joint positions.
 //!
-//! The floor is the plane y = 0, and a joint "rests" at the height it has above
+//! The floor is the plane y = 0, raised to the top of any prop (a box, a seat)
+//! over the prop's footprint, and a joint "rests" at the height it has above
 //! the floor in the standing rest pose (its sole height: 0 for the toe joints,
 //! about 6 cm for the ankles). All three metrics are in millimetres, averaged
 //! over frames, and ignore errors under `TOLERANCE_M` (5 mm):
@@ -21,7 +22,9 @@
 //! of its sole level travels more than `SKATE_RATIO_STEP_M` over the floor per
 //! 1/30 s.
 
+use crate::llm::Prop;
 use crate::motion::{FOOT_JOINTS, JOINTS, JointPositions, Skeleton};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Errors below this are measurement noise, not physics (PhysDiff's 5 mm).
@@ -46,19 +49,44 @@ pub struct KinematicMetrics {
     pub total: f32,
 }
 
-/// Measures joint positions sampled at `fps`.
+/// Measures joint positions sampled at `fps` over the bare floor.
 pub fn kinematic_metrics(frames: &[JointPositions], fps: f32) -> KinematicMetrics {
+    kinematic_metrics_on(frames, fps, &[])
+}
+
+/// Where a point would rest: the top of the highest of `props` under it, else
+/// the floor.
+fn ground_under(at: Vec3, props: &[Prop]) -> f32 {
+    let covers = |p: &&Prop| {
+        let (centre, half) = (Vec3::from_array(p.position), Vec3::from_array(p.size) * 0.5);
+        (at.x - centre.x).abs() <= half.x && (at.z - centre.z).abs() <= half.z
+    };
+    props
+        .iter()
+        .filter(covers)
+        .map(|p| p.position[1] + 0.5 * p.size[1])
+        .fold(0.0, f32::max)
+}
+
+/// Measures joint positions sampled at `fps` in a world with `props` on the
+/// floor: a foot standing on a box stands, it does not float.
+pub fn kinematic_metrics_on(
+    frames: &[JointPositions],
+    fps: f32,
+    props: &[Prop],
+) -> KinematicMetrics {
     if frames.is_empty() || !fps.is_finite() || fps <= 0.0 {
         return KinematicMetrics::default();
     }
     let soles = Skeleton::smpl22().sole_heights();
+    let height = |f: &JointPositions, j: usize| f[j].y - ground_under(f[j], props);
     // Height of a foot joint above its own resting level.
-    let clearance = |f: &JointPositions, j: usize| f[j].y - soles[j];
+    let clearance = |f: &JointPositions, j: usize| height(f, j) - soles[j];
     let lowest = |f: &JointPositions| {
         FOOT_JOINTS
             .iter()
             .map(|&j| clearance(f, j))
-            .chain((0..JOINTS).map(|j| f[j].y))
+            .chain((0..JOINTS).map(|j| height(f, j)))
             .fold(f32::INFINITY, f32::min)
     };
     let in_contact = |f: &JointPositions, j: usize| clearance(f, j) < CONTACT_M;

@@ -16,7 +16,7 @@ pub mod props;
 mod reward;
 mod sim;
 
-pub use metrics::{KinematicMetrics, kinematic_metrics, skate_ratio};
+pub use metrics::{KinematicMetrics, kinematic_metrics, kinematic_metrics_on, skate_ratio};
 pub use reward::{r_phy, token_rewards};
 pub use sim::{Projection, Rollout, RolloutRejected, SimState, Simulator, roll_candidates};
 

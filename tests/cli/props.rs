@@ -1,6 +1,8 @@
-//! Props through the loop: a seat fitted where the body sits, in the
-//! session, the NPZ (read by numpy) and beside a BVH; and a long mixed
-//! prompt whose every step is simulated near the motion.
+//! Props through the loop: a seat fitted where the body sits (a chair's
+//! height on a chair, the floor's on the floor) and a box fitted under the
+//! feet that step onto it, in the session, the NPZ (read by numpy) and beside
+//! a BVH; and a long mixed prompt whose every step is simulated near the
+//! motion.
 
 use crate::common::{icmpg, ok, shared_home};
 use serde_json::Value;
@@ -19,9 +21,20 @@ print(json.dumps({"props": d["props"].tolist(), "kinds": d["prop_kinds"].tolist(
 
 #[test]
 fn sitting_on_a_seat_stays_upright_with_the_seat_in_the_session_and_exports() {
-    for prompt in [
-        "sit on a chair, wait, then stand up",
-        "sit down, wait, then stand up",
+    for (prompt, kind, actions, height) in [
+        (
+            "sit on a chair, wait, then stand up",
+            "seat",
+            &["sit_chair", "sit_chair_idle", "rise_from_chair"][..],
+            0.38..0.5,
+        ),
+        (
+            "sit down, wait, then stand up",
+            "seat",
+            &["sit_down", "sit_idle", "stand_up"][..],
+            0.0..0.05,
+        ),
+        ("step onto a box", "box", &["step_up"][..], 0.2..0.36),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let npz = dir.path().join("sit.npz");
@@ -39,10 +52,20 @@ fn sitting_on_a_seat_stays_upright_with_the_seat_in_the_session_and_exports() {
         ]);
         assert_eq!(r["success"], true, "{prompt}: the body fell: {r}");
         let segments = r["segments"].as_array().unwrap();
+        let planned: Vec<&str> = segments
+            .iter()
+            .map(|s| s["action"].as_str().unwrap())
+            .collect();
+        assert_eq!(planned, actions, "{prompt}");
         let seat = segments[0]["prop"].clone();
-        assert_eq!(seat["kind"], "seat", "{prompt}: {seat}");
+        assert_eq!(seat["kind"], kind, "{prompt}: {seat}");
         let size: Vec<f64> = serde_json::from_value(seat["size"].clone()).unwrap();
-        assert!(size[0] > 0.0, "{prompt}: the seat was never placed: {seat}");
+        assert!(size[0] > 0.0, "{prompt}: the prop was never placed: {seat}");
+        assert!(
+            height.contains(&size[1]),
+            "{prompt}: the {kind} is {} m high",
+            size[1]
+        );
         // Sitting still and standing up use the seat sat down on.
         for s in segments {
             assert_eq!(s["prop"], seat, "{prompt}: {}", s["action"]);
@@ -65,7 +88,7 @@ fn sitting_on_a_seat_stays_upright_with_the_seat_in_the_session_and_exports() {
             String::from_utf8_lossy(&out.stderr)
         );
         let read: Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(read["kinds"], serde_json::json!(["seat"]));
+        assert_eq!(read["kinds"], serde_json::json!([kind]));
         let row: Vec<f64> = serde_json::from_value(read["props"][0].clone()).unwrap();
         let want: Vec<f64> = seat["position"]
             .as_array()

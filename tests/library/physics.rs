@@ -1,10 +1,25 @@
 //! The built-in library measured with PhysDiff's kinematic metrics, and (with
 //! `ICMPG_RENDER_DIR` set) key frames of every action drawn to PNG for a look.
 
+use icmpg::library::Clip;
 use icmpg::library::authored::{ActionParams, generate, variations};
 use icmpg::library::{ActionSet, Library};
 use icmpg::motion::{JointPositions, Motion, Skeleton};
-use icmpg::physics::metrics::kinematic_metrics;
+use icmpg::physics::metrics::{KinematicMetrics, kinematic_metrics, kinematic_metrics_on};
+use icmpg::physics::props;
+
+/// A clip's metrics on the prop its action is made for (the box a step-up
+/// stands on is its floor), else on the bare floor.
+fn clip_metrics(clip: &Clip) -> KinematicMetrics {
+    let made_for: Vec<_> = clip
+        .action
+        .as_deref()
+        .and_then(|a| ActionSet::builtin().get(a))
+        .and_then(|a| props::fit(a.prop?, &clip.motion))
+        .into_iter()
+        .collect();
+    kinematic_metrics_on(&clip.motion.joints(), clip.motion.fps, &made_for)
+}
 use std::collections::BTreeMap;
 
 fn family_table(lib: &Library) -> BTreeMap<String, (f32, f32, f32, f32, usize)> {
@@ -16,7 +31,7 @@ fn family_table(lib: &Library) -> BTreeMap<String, (f32, f32, f32, f32, usize)> 
             .as_deref()
             .and_then(|a| set.get(a))
             .expect("labelled");
-        let k = kinematic_metrics(&clip.motion.joints(), clip.motion.fps);
+        let k = clip_metrics(clip);
         let e = table.entry(action.category.clone()).or_default();
         e.0 += k.penetrate;
         e.1 += k.float;
@@ -39,7 +54,7 @@ fn every_action_is_physically_sound() {
     let lib = Library::builtin();
     let mut worst = (0.0f32, String::new());
     for clip in &lib.clips {
-        let k = kinematic_metrics(&clip.motion.joints(), clip.motion.fps);
+        let k = clip_metrics(clip);
         println!(
             "{:32} pen {:6.2} float {:6.2} skate {:6.2} total {:6.2}",
             clip.name, k.penetrate, k.float, k.skate, k.total
@@ -172,12 +187,8 @@ fn library_is_no_worse_than_the_real_bandai_walk() {
             real.total
         );
     }
-    let all: f32 = lib
-        .clips
-        .iter()
-        .map(|c| kinematic_metrics(&c.motion.joints(), c.motion.fps).total)
-        .sum::<f32>()
-        / lib.clips.len() as f32;
+    let all: f32 =
+        lib.clips.iter().map(|c| clip_metrics(c).total).sum::<f32>() / lib.clips.len() as f32;
     println!(
         "library      clips {:3} phys-err {all:6.2}",
         lib.clips.len()

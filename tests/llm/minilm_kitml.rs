@@ -112,7 +112,11 @@ const UNKNOWN_WORDS: [(&str, &[&str]); 10] = [
     ("someone scurries away", &["run", "jog", "sprint"]),
     ("she curtsies", &["bow"]),
     ("takes a swing with a club", &["punch", "throw"]),
-    ("someone plops down onto the sofa", &["sit_down"]),
+    // A sofa is a seat at about a chair's height.
+    (
+        "someone plops down onto the sofa",
+        &["sit_down", "sit_chair"],
+    ),
     ("a person shimmies", &["dance"]),
     ("he hurdles", &["leap", "jump_forward"]),
     ("a man stoops to grab a coin", &["pick_up", "bend_forward"]),

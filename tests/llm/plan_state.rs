@@ -60,7 +60,10 @@ fn waits_hold_the_posture_and_standing_up_starts_from_it() {
     let plan = p
         .plan_text("sit down on a chair, wait, then stand up and stretch")
         .unwrap();
-    assert_eq!(&actions(&plan)[..3], ["sit_down", "sit_idle", "stand_up"]);
+    assert_eq!(
+        &actions(&plan)[..3],
+        ["sit_chair", "sit_chair_idle", "rise_from_chair"]
+    );
     assert!(actions(&plan)[3].ends_with("stretch"), "{plan:?}");
     for s in &plan.segments[..3] {
         assert_eq!(

@@ -1,4 +1,5 @@
-//! A seat fitted to a motion that sits above the floor carries the body.
+//! A seat fitted to a motion that sits above the floor carries the body, and
+//! a box fitted to a step-up carries the feet that stand on it.
 
 use crate::mean;
 use icmpg::library::authored::{ActionParams, generate};
@@ -75,5 +76,120 @@ fn a_seat_fitted_to_the_sitting_height_carries_the_body() {
     assert!(
         (pelvis - rest).abs() < 0.03,
         "pelvis at {pelvis}, seated at {rest}"
+    );
+}
+
+/// The built-in actions one after another, each starting where the one
+/// before ended.
+fn chained(actions: &[&str]) -> Motion {
+    let mut out: Option<Motion> = None;
+    for action in actions {
+        let next = generate(action, &ActionParams::default()).unwrap();
+        out = Some(match out {
+            None => next,
+            Some(m) => m.concat(&next, 0),
+        });
+    }
+    out.expect("at least one action")
+}
+
+#[test]
+fn a_chair_carries_the_body_sitting_on_it_waiting_and_standing_up() {
+    let m = chained(&["sit_chair", "sit_chair_idle", "rise_from_chair"]);
+    let seat = props::fit(PropKind::Seat, &m).expect("the motion sits still");
+    assert!(
+        (0.4..0.5).contains(&seat.size[1]),
+        "a chair's seat, not the floor: {} m",
+        seat.size[1]
+    );
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let without = roll(&sim, &m, None);
+    let with = roll(&sim, &m, Some(&seat));
+    assert!(!with.fell, "the body fell sitting on the chair");
+    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
+    // The idle: after sitting down, before rising.
+    let sit = generate("sit_chair", &ActionParams::default())
+        .unwrap()
+        .len();
+    let idle = sit..sit
+        + generate("sit_chair_idle", &ActionParams::default())
+            .unwrap()
+            .len();
+    let assist = |r: &Rollout| mean(&r.assist[idle.clone()]);
+    let drop = |r: &Rollout| {
+        idle.clone()
+            .map(|i| m.root[i].y - r.simulated.root[i].y)
+            .fold(0.0f32, f32::max)
+    };
+    eprintln!(
+        "seated: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the chair); fell without: {}",
+        assist(&without),
+        assist(&with),
+        drop(&without),
+        drop(&with),
+        without.fell
+    );
+    // Measured: assist 0.314 -> 0.242 m g, pelvis drop 0.024 -> 0.000 m; the
+    // assist keeps working on the trunk's balance, the seat on the weight.
+    assert!(
+        without.fell || drop(&with) < 0.5 * drop(&without),
+        "the seat holds the pelvis up: {} with, {} without",
+        drop(&with),
+        drop(&without)
+    );
+    assert!(
+        without.fell || assist(&with) < 0.85 * assist(&without),
+        "the seat takes work off the assist: {} with, {} without",
+        assist(&with),
+        assist(&without)
+    );
+    // Standing up leaves the seat behind: the body ends upright.
+    let end = with.simulated.root.last().unwrap().y;
+    assert!(end > 0.85, "the body stood up: pelvis at {end}");
+}
+
+#[test]
+fn a_box_fitted_to_a_step_up_carries_the_feet_standing_on_it() {
+    let m = generate("step_up", &ActionParams::default()).unwrap();
+    let step = props::fit(PropKind::Box, &m).expect("the feet stand above the floor");
+    assert!(
+        (0.25..0.35).contains(&step.size[1]),
+        "the box is {} m high",
+        step.size[1]
+    );
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let without = roll(&sim, &m, None);
+    let with = roll(&sim, &m, Some(&step));
+    assert!(!with.fell, "the body fell off the box");
+    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
+    // Both feet on the box: from the trailing foot's landing to the lead
+    // foot's leaving (phases 0.47 to 0.6 of the clip).
+    let n = m.len() as f32;
+    let on_top = (0.49 * n) as usize..(0.59 * n) as usize;
+    let assist = |r: &Rollout| mean(&r.assist[on_top.clone()]);
+    let drop = |r: &Rollout| {
+        on_top
+            .clone()
+            .map(|i| m.root[i].y - r.simulated.root[i].y)
+            .fold(0.0f32, f32::max)
+    };
+    eprintln!(
+        "on the box: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the box); fell without: {}",
+        assist(&without),
+        assist(&with),
+        drop(&without),
+        drop(&with),
+        without.fell
+    );
+    assert!(
+        drop(&with) < 0.05,
+        "the box holds the body up: {}",
+        drop(&with)
+    );
+    assert!(
+        without.fell || assist(&with) < 0.5 * assist(&without),
+        "the box, not the assist, bears the weight: {} with, {} without",
+        assist(&with),
+        assist(&without)
     );
 }

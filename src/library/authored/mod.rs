@@ -16,6 +16,7 @@ mod locomotion;
 mod lower_body;
 pub mod pose;
 mod postures;
+mod step_up;
 mod steps;
 mod upper_body;
 mod whole_body;
@@ -159,6 +160,7 @@ pub fn generate(action: &str, params: &ActionParams) -> Result<Motion, LibraryEr
         .or_else(|| gestures::author(action, &spec))
         .or_else(|| footwork::author(action, &spec))
         .or_else(|| acrobatics::author(action, &spec))
+        .or_else(|| step_up::author(action, &spec))
         .ok_or_else(|| LibraryError::UnknownAction(action.to_string()))?;
     Ok(to_origin(motion))
 }
@@ -304,7 +306,8 @@ fn to_origin(motion: Motion) -> Motion {
 mod tests {
     use super::*;
     use crate::motion::{FOOT_JOINTS, joint};
-    use crate::physics::metrics::kinematic_metrics;
+    use crate::physics::metrics::{kinematic_metrics, kinematic_metrics_on};
+    use crate::physics::props;
 
     fn every_clip() -> Vec<(String, Motion)> {
         let mut out = Vec::new();
@@ -371,7 +374,14 @@ mod tests {
                     assert!(angle < 2.7, "{name}: joint {j} folds {angle} rad");
                 }
             }
-            let k = kinematic_metrics(&m.joints(), m.fps);
+            // Measured on the prop the motion is made for (a step-up's box).
+            let made_for: Vec<_> = ActionSet::builtin()
+                .iter()
+                .find(|def| name.starts_with(&format!("{}_", def.name)) && def.prop.is_some())
+                .and_then(|def| props::fit(def.prop?, &m))
+                .into_iter()
+                .collect();
+            let k = kinematic_metrics_on(&m.joints(), m.fps, &made_for);
             assert!(k.total < 5.0, "{name}: {k:?}");
         }
     }

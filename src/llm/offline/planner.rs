@@ -5,7 +5,7 @@
 use super::actions::{ActionIndex, ActionMatch};
 use super::extent::{SEQUENCERS, extent, segment_frames, tokenize};
 use super::repair::{repair, seat};
-use crate::llm::{LlmError, Plan, Planner, Posture, Prop, PropKind, Segment};
+use crate::llm::{LlmError, Plan, Planner, Prop, PropKind, Segment};
 use async_trait::async_trait;
 
 /// One clause of the text, lowercased, with whether it happened before the
@@ -110,7 +110,7 @@ impl OfflinePlanner {
         let sits = self
             .actions
             .postures(&found.name)
-            .is_some_and(|p| p.end == Posture::Sitting && p.start != Posture::Sitting);
+            .is_some_and(|p| p.end.sits() && !p.start.sits());
         d.prop = prop_named(clause, sits);
         segment
     }

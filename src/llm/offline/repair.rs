@@ -21,6 +21,7 @@ fn posture_words(p: Posture) -> &'static str {
     match p {
         Posture::Standing => "standing",
         Posture::Sitting => "sitting",
+        Posture::Seated => "seated",
         Posture::Kneeling => "kneeling",
         Posture::Crouching => "crouching",
         Posture::Lying => "lying",
@@ -101,9 +102,11 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
         };
         let here = posture_words(posture);
         // The words for waiting name standing still; in another posture they
-        // mean holding it. Another posture's idle asked for is sitting (or
-        // kneeling...) still, reached by transitions below.
-        if asked.idle && asked.start == Posture::Standing && posture != Posture::Standing {
+        // mean holding it, and sitting still means staying on the seat the
+        // body is on. Another posture's idle asked for is kneeling (or
+        // lying...) still, reached by transitions below.
+        let holds = asked.start == Posture::Standing || asked.start.sits() && posture.sits();
+        if asked.idle && holds && posture != asked.start {
             if let Some(idle) = moves.idle(posture) {
                 segment = redo(segment, idle, actions);
             }
@@ -147,7 +150,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
                 posture_words(needs.start)
             ));
             notes.push(format!("inserted \"{}\"", inserted.text));
-            if p.end == Posture::Sitting {
+            if p.end.sits() {
                 inserted.detail.prop = Some(seat());
             }
             seat_prop = sitting_prop(&mut inserted, seat_prop);
@@ -183,12 +186,12 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
 /// use after it.
 fn sitting_prop(segment: &mut Segment, seat: Option<Prop>) -> Option<Prop> {
     let d = &mut segment.detail;
-    let seated = d.start_posture == Posture::Sitting;
+    let seated = d.start_posture.sits();
     if seated && d.prop.is_none() {
         d.prop = seat;
     }
     let own = d.prop.filter(|p| p.kind == PropKind::Seat);
-    (d.end_posture == Posture::Sitting).then_some(own).flatten()
+    d.end_posture.sits().then_some(own).flatten()
 }
 
 #[cfg(test)]

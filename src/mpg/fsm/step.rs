@@ -5,7 +5,7 @@ use super::{
     CandidateRequest, Choice, Effect, Machine, Phase, Planned, Proposed, RollOutcome, StepWork,
     WorkError,
 };
-use crate::llm::{Posture, Prop, PropKind};
+use crate::llm::{Prop, PropKind};
 use crate::mpg::types::{Candidate, Event, SegmentState, SegmentStatus, StepRecord};
 use crate::rng::Rng;
 use crate::tokens::Token;
@@ -466,16 +466,30 @@ impl Machine {
     }
 
     /// Records the prop placed for `segment` in the plan: on it, and on the
-    /// segments after it that go on sitting on the same seat.
+    /// segments before and after it that sit on the same seat (a sit-down
+    /// whose steps never sat still leaves its seat to be fitted by the
+    /// sitting still after it).
     fn place_prop(&mut self, segment: usize, prop: Prop) {
         self.session.segments[segment].detail.prop = Some(prop);
         if prop.kind != PropKind::Seat {
             return;
         }
+        let unplaced_seat =
+            |p: Option<Prop>| p.is_some_and(|p| p.kind == PropKind::Seat && !p.is_placed());
+        for earlier in self.session.segments[..segment].iter_mut().rev() {
+            let d = &mut earlier.detail;
+            if !(d.end_posture.sits() && unplaced_seat(d.prop)) {
+                break;
+            }
+            d.prop = Some(prop);
+            if !d.start_posture.sits() {
+                break;
+            }
+        }
         for later in &mut self.session.segments[segment + 1..] {
             let d = &mut later.detail;
-            let on_seat = d.start_posture == Posture::Sitting
-                && d.prop.is_some_and(|p| p.kind == PropKind::Seat);
+            let on_seat =
+                d.start_posture.sits() && d.prop.is_some_and(|p| p.kind == PropKind::Seat);
             if !on_seat {
                 break;
             }
