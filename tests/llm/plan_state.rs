@@ -75,6 +75,22 @@ fn waits_hold_the_posture_and_standing_up_starts_from_it() {
     }
     let floor = p.plan_text("sits on the floor").unwrap();
     assert_eq!(floor.segments[0].detail.prop, None, "the floor is no seat");
+    // A box is fitted under the feet that step onto it, not to a box carried.
+    let prop = |text: &str| {
+        let plan = p.plan_text(text).unwrap();
+        let s = &plan.segments[0];
+        (s.action.clone(), s.detail.prop.map(|p| p.kind))
+    };
+    assert_eq!(
+        prop("he climbs onto a box"),
+        ("step_up".to_string(), Some(PropKind::Box))
+    );
+    assert_eq!(prop("he steps up onto the step").1, Some(PropKind::Box));
+    let (lifted, carried) = prop("he lifts a heavy box");
+    assert!(
+        lifted != "step_up" && carried.is_none(),
+        "{lifted} {carried:?}"
+    );
     let plan = p.plan_text("sit down, then wave").unwrap();
     assert_eq!(actions(&plan), ["sit_down", "stand_up", "wave"]);
     assert!(plan.segments[1].detail.inserted);

@@ -10,6 +10,7 @@
 //! which count for less than the clause's own words.
 use super::lexicon::{Lexicon, LexiconError};
 use crate::library::actions::{ActionSet, Postures};
+use crate::llm::PropKind;
 use crate::text::{TextEncoder, cosine};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -291,6 +292,8 @@ struct IndexedAction {
     /// The verb, synonyms and phrasings, each a sentence for the text encoder.
     texts: Vec<String>,
     postures: Postures,
+    /// The prop the action is made for (a step-up's box), if any.
+    prop: Option<PropKind>,
 }
 
 impl IndexedAction {
@@ -446,6 +449,7 @@ impl ActionIndex {
         self.embedded = None;
         self.actions.push(IndexedAction {
             postures: Postures::default(),
+            prop: None,
             texts,
             name: name.to_string(),
             verb: verb.to_string(),
@@ -462,6 +466,13 @@ impl ActionIndex {
     pub fn set_postures(&mut self, name: &str, postures: Postures) {
         if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
             a.postures = postures;
+        }
+    }
+
+    /// The prop an action is made for: the body stands or sits on it.
+    pub fn set_prop(&mut self, name: &str, prop: Option<PropKind>) {
+        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+            a.prop = prop;
         }
     }
 
@@ -505,6 +516,7 @@ impl ActionIndex {
                 a.sided,
             );
             index.set_postures(&a.name, a.postures());
+            index.set_prop(&a.name, a.prop);
         }
         index
     }
@@ -524,6 +536,12 @@ impl ActionIndex {
             .iter()
             .find(|a| a.name == name)
             .map(|a| a.postures)
+    }
+
+    /// The prop an action is made for, `None` for one made for the bare
+    /// floor or an id not in the set.
+    pub fn prop(&self, name: &str) -> Option<PropKind> {
+        self.actions.iter().find(|a| a.name == name)?.prop
     }
 
     /// The actions with their postures, in the set's order.

@@ -111,7 +111,7 @@ impl OfflinePlanner {
             .actions
             .postures(&found.name)
             .is_some_and(|p| p.end.sits() && !p.start.sits());
-        d.prop = prop_named(clause, sits);
+        d.prop = prop_named(clause, sits, self.actions.prop(&found.name));
         segment
     }
 
@@ -222,18 +222,16 @@ fn push_clause(
     *earlier = next_earlier;
 }
 
-/// The prop a clause names: a box to step onto, or the seat a sitting
-/// clause sits on (a chair, a bench, or nothing named; not the floor).
-fn prop_named(clause: &str, sits: bool) -> Option<Prop> {
+/// The prop a segment needs: the one its action is made for when the body
+/// stands on it (a step-up's box; lifting a box carries none), or the seat a
+/// sitting clause sits on (a chair, a bench, or nothing named; not the floor).
+fn prop_named(clause: &str, sits: bool, made_for: Option<PropKind>) -> Option<Prop> {
+    if let Some(kind) = made_for.filter(|k| *k != PropKind::Seat) {
+        return Some(Prop { kind, ..seat() });
+    }
     let lower = clause.to_lowercase();
     let words = tokenize(&lower);
     let has = |w: &str| words.iter().any(|x| x == w || x == &format!("{w}s"));
-    if has("box") && !sits {
-        return Some(Prop {
-            kind: PropKind::Box,
-            ..seat()
-        });
-    }
     let on_floor = has("floor") || has("ground");
     (sits && !on_floor).then(seat)
 }
