@@ -106,22 +106,35 @@ fn kit_ml_clauses_with_the_builtin_encoder_behind_the_word_lists() {
 }
 
 /// Clauses in words the action set's lists do not hold, and what a person
-/// would call right (labelled before MiniLM was run on them).
-const UNKNOWN_WORDS: [(&str, &[&str]); 10] = [
+/// would call right (labelled before MiniLM was run on them). The last ten
+/// replaced a sofa the lists came to name: every clause tried since that the
+/// lists miss, kept whether MiniLM is right or not.
+const UNKNOWN_WORDS: [(&str, &[&str]); 19] = [
     ("a person saunters down the street", &["walk_forward"]),
     ("someone scurries away", &["run", "jog", "sprint"]),
     ("she curtsies", &["bow"]),
     ("takes a swing with a club", &["punch", "throw"]),
-    // A sofa is a seat at about a chair's height.
-    (
-        "someone plops down onto the sofa",
-        &["sit_down", "sit_chair"],
-    ),
     ("a person shimmies", &["dance"]),
     ("he hurdles", &["leap", "jump_forward"]),
     ("a man stoops to grab a coin", &["pick_up", "bend_forward"]),
     ("he beckons someone over", &["wave", "point"]),
     ("a person applauds the performers", &["clap"]),
+    ("someone plops down onto the rug", &["sit_down"]),
+    (
+        "someone plops down onto the settee",
+        &["sit_down", "sit_chair"],
+    ),
+    (
+        "a person perches on the windowsill",
+        &["sit_chair", "sit_down"],
+    ),
+    ("a person sprawls out on the grass", &["lie_down"]),
+    ("he kowtows", &["bow", "kneel"]),
+    ("someone waddles along", &["walk_forward", "shuffle"]),
+    ("he guzzles a soda", &["drink"]),
+    ("he dials his mom", &["phone_call"]),
+    ("a person paddles through the water", &["swim"]),
+    ("someone yanks a rope", &["pull"]),
 ];
 
 /// The encoder adds matches the word lists cannot make, and the swing of a
