@@ -9,6 +9,20 @@ use crate::motion::{Motion, Pose, Skeleton, TOOL_FPS};
 use glam::{Quat, Vec2, Vec3};
 use rayon::prelude::*;
 
+/// The largest planar acceleration of the decoded root, m/s^2: about what a
+/// sprinter's first strides reach, and what the simulated body (its legs and
+/// the assist of at most half its weight) can follow. Tokens cut from a
+/// standing clip and from a sprint put 0 and 3.7 m/s back to back: played
+/// as decoded, that is 11 g for one frame and the body falls.
+const MAX_ROOT_ACCELERATION: f32 = 5.0;
+/// The largest change of the decoded heading's turning rate, rad/s^2: a
+/// spin reaches its 3.6 rad/s in about four frames instead of one.
+const MAX_YAW_ACCELERATION: f32 = 30.0;
+/// The fastest the pelvis height offset between two tokens is blended away,
+/// m/s (a brisk stand-up): a crouch followed by a walking token would
+/// otherwise rise 0.4 m in the blend's four frames.
+const MAX_JOIN_RISE_SPEED: f32 = 1.0;
+
 /// A trained codebook of motion tokens.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Codebook {
@@ -35,6 +49,12 @@ pub struct DecodeState {
     last: Option<TokenFrame>,
     /// Which feet are planted, and where, for the foot lock.
     feet: PlantedFeet,
+    /// Planar pelvis displacement of the last decoded frame (x, z), metres
+    /// per frame in the world frame: the speed the next token's root starts
+    /// from.
+    velocity: Vec2,
+    /// Heading change of the last decoded frame, radians per frame.
+    yaw_rate: f32,
 }
 
 impl DecodeState {
@@ -45,6 +65,8 @@ impl DecodeState {
             heading: 0.0,
             last: None,
             feet: PlantedFeet::default(),
+            velocity: Vec2::ZERO,
+            yaw_rate: 0.0,
         }
     }
 
@@ -188,10 +210,12 @@ impl Codebook {
 
     /// Appends one token's frames. The token is extrapolated one frame back
     /// (to where it would have come from); the offset between that and the
-    /// frame decoded last fades out over `blend_frames`. The join so keeps
-    /// its speed instead of pausing, does not pop (rotations, height), and
-    /// does not skate (the root path is integrated from velocities, which
-    /// are never offset).
+    /// frame decoded last fades out over `blend_frames` (a large height
+    /// offset more slowly). The join so keeps its speed instead of pausing
+    /// and does not pop (rotations, height). The root path is integrated
+    /// from the token's velocities and turning rates, changed no faster
+    /// than a body can change them: a join from standing into a sprint
+    /// speeds up over a few tokens instead of in one frame.
     fn play(
         &self,
         clip: &[TokenFrame; FRAMES_PER_TOKEN],
@@ -199,6 +223,8 @@ impl Codebook {
         out: &mut Motion,
     ) {
         let start_heading = Quat::from_rotation_y(state.heading);
+        let max_velocity_change = MAX_ROOT_ACCELERATION / (TOOL_FPS * TOOL_FPS);
+        let max_yaw_change = MAX_YAW_ACCELERATION / (TOOL_FPS * TOOL_FPS);
         let offset = state.last.map(|last| {
             let pose: Pose = std::array::from_fn(|j| {
                 let (q0, q1) = (clip[0].pose[j], clip[1].pose[j]);
@@ -209,6 +235,14 @@ impl Codebook {
             let before = 2.0 * clip[0].height - clip[1].height;
             (pose, last.height - before)
         });
+        // The share of the offset blended away each frame: over
+        // `blend_frames`, or slower for a large height offset; what is left
+        // at the token's end is in its last frame, so the next join's offset
+        // carries it on.
+        let fade = offset.as_ref().map_or(1.0, |(_, height)| {
+            let by_blend = 1.0 / (self.blend_frames + 1) as f32;
+            by_blend.min(MAX_JOIN_RISE_SPEED / TOOL_FPS / height.abs().max(1e-6))
+        });
         let mut frame = TokenFrame {
             pose: clip[0].pose,
             height: 0.0,
@@ -217,10 +251,11 @@ impl Codebook {
         };
         for (i, source) in clip.iter().enumerate() {
             frame = *source;
+            let w = 1.0 - (i + 1) as f32 * fade;
             if let Some((pose_offset, height_offset)) = &offset
-                && i < self.blend_frames
+                && self.blend_frames > 0
+                && w > 0.0
             {
-                let w = 1.0 - (i + 1) as f32 / (self.blend_frames + 1) as f32;
                 for (q, off) in frame.pose.iter_mut().zip(pose_offset) {
                     *q = (Quat::IDENTITY.slerp(*off, w) * *q).normalize();
                 }
@@ -232,7 +267,13 @@ impl Codebook {
                 .push(Vec3::new(state.position.x, frame.height, state.position.y));
             out.rotations.push(pose);
             let step = start_heading * Vec3::new(frame.velocity.x, 0.0, frame.velocity.y);
-            state.position += Vec2::new(step.x, step.z);
+            let wanted = Vec2::new(step.x, step.z) - state.velocity;
+            state.velocity += wanted.clamp_length_max(max_velocity_change);
+            state.position += state.velocity;
+            state.yaw_rate +=
+                (frame.yaw_rate - state.yaw_rate).clamp(-max_yaw_change, max_yaw_change);
+            // The frame remembers the turn it made, for `last_heading`.
+            frame.yaw_rate = state.yaw_rate;
             state.heading = super::features::wrap_angle(state.heading + frame.yaw_rate);
         }
         state.last = Some(frame);
@@ -370,6 +411,81 @@ mod tests {
         let mixed: Vec<Token> = walk[..6].iter().chain(&squat[4..10]).copied().collect();
         let (join, inner) = join_and_inner_jumps(&book.decode(&mixed));
         assert!(join <= 2.0 * inner, "join {join} vs inner {inner}");
+    }
+
+    #[test]
+    fn the_root_speeds_up_slows_down_and_turns_as_fast_as_a_body_can() {
+        use crate::tokens::test_motions::walking;
+        let mut set = training_set();
+        set.push(walking(120, 1.0, 3.0, 0.0));
+        let book = Codebook::train(&set, &small_settings());
+        let still = book.encode(&Motion::standing(24));
+        let (walk, spin) = (book.encode(&set[4]), book.encode(&set[12]));
+        // Standing, walking at 1.2 m/s, standing, turning at 3 rad/s,
+        // standing: as the tokens play, each join is one frame.
+        let tokens: Vec<Token> = [&still, &walk, &still, &spin, &still]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect();
+        let m = book.decode(&tokens);
+        let velocity: Vec<Vec2> = m
+            .root
+            .windows(2)
+            .map(|w| Vec2::new(w[1].x - w[0].x, w[1].z - w[0].z) * TOOL_FPS)
+            .collect();
+        let acceleration = velocity
+            .windows(2)
+            .map(|w| (w[1] - w[0]).length() * TOOL_FPS)
+            .fold(0.0, f32::max);
+        assert!(
+            acceleration <= MAX_ROOT_ACCELERATION * 1.001,
+            "{acceleration} m/s^2"
+        );
+        let top_speed = velocity.iter().map(|v| v.length()).fold(0.0, f32::max);
+        assert!(
+            top_speed > 1.1,
+            "the walk still gets going: {top_speed} m/s"
+        );
+        let heading: Vec<f32> = m
+            .rotations
+            .iter()
+            .map(|p| super::super::features::heading(p[0]))
+            .collect();
+        let turning: Vec<f32> = heading
+            .windows(2)
+            .map(|w| super::super::features::wrap_angle(w[1] - w[0]) * TOOL_FPS)
+            .collect();
+        let yaw_acceleration = turning
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs() * TOOL_FPS)
+            .fold(0.0, f32::max);
+        assert!(
+            yaw_acceleration <= MAX_YAW_ACCELERATION * 1.01,
+            "{yaw_acceleration} rad/s^2"
+        );
+        let top_turn = turning.iter().map(|t| t.abs()).fold(0.0, f32::max);
+        assert!(top_turn > 2.5, "the spin still turns: {top_turn} rad/s");
+    }
+
+    #[test]
+    fn a_deep_pose_rises_into_the_next_token_no_faster_than_a_stand_up() {
+        let set = training_set();
+        let book = Codebook::train(&set, &small_settings());
+        // Frames 16-23 of the deep squat are its bottom, 0.35 m down.
+        let bottom = book.encode(&set[9])[2];
+        let still = book.encode(&Motion::standing(8))[0];
+        let m = book.decode(&[bottom, still, still, still]);
+        let rise = m
+            .root
+            .windows(2)
+            .map(|w| (w[1].y - w[0].y).abs() * TOOL_FPS)
+            .fold(0.0, f32::max);
+        // The squat's own token still moves a little; blending 0.35 m away
+        // over the three blend frames alone would rise at 2.6 m/s.
+        assert!(rise <= MAX_JOIN_RISE_SPEED + 0.1, "{rise} m/s");
+        let end = m.root[m.len() - 1].y;
+        assert!((end - set[11].root[0].y).abs() < 0.01, "stood up: {end}");
     }
 
     #[test]

@@ -3,9 +3,9 @@
 //! A foot is planted when its ankle comes down near its resting height and
 //! slows; from then until it lifts again, its ankle is pinned where it came
 //! down (at its resting height, so it neither floats nor sinks) and keeps the
-//! orientation it landed with, so the toes stay put too. The leg reaches the
-//! pin by two-bone IK from the hip (the pelvis, spine and arms are left as
-//! they are). The IK leg is blended in over `BLEND_IN_FRAMES` after touch-down.
+//! orientation it landed with, so the toes stay put too (it pivots only with
+//! a body that turns on it). The leg reaches the pin by two-bone IK from the
+//! hip (the pelvis, spine and arms are left as they are). The IK leg is blended in over `BLEND_IN_FRAMES` after touch-down.
 //! After lift-off the pin first catches up with the decoded ankle, rising as
 //! it rises but slower than a skating foot while it is still on the floor (a
 //! foot sliding back to where the decoded leg went is skating too), and the
@@ -63,6 +63,11 @@ const GIVE_UP: f32 = 0.3;
 /// (the leg then stops just short of it); farther, the body has walked away
 /// from the foot, m.
 const REACH_SLACK: f32 = 0.02;
+
+/// A planted foot keeps the heading it landed with through swivels up to
+/// this (token joins); the decoded foot turning farther is the body turning
+/// on it, and the foot pivots along, radians.
+const PIVOT_ANGLE: f32 = 0.35;
 
 /// The legs as (hip, knee, ankle, toe).
 const LEGS: [(usize, usize, usize, usize); 2] = [
@@ -139,12 +144,21 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
             if foot.planted && !(was_planted && foot.pin.is_some()) {
                 foot.pin = Some((down, yaw_of(rot[ankle])));
             }
-            let Some((pin, pin_yaw)) = foot.pin else {
+            let Some((pin, mut pin_yaw)) = foot.pin else {
                 foot.weight = 0.0;
                 continue;
             };
-            // The foot keeps the heading it landed with (so its toes do not
-            // swivel) and rolls heel to toe as decoded; its ankle rises as
+            // A pinned foot pivots with a body that turns on it (a spin, a
+            // turn on the spot): held at the heading it landed with, the
+            // IK leg would wind up and snap round once it lets go.
+            let decoded_yaw = yaw_of(rot[ankle]);
+            let swivel = pin_yaw.angle_between(decoded_yaw);
+            if swivel > PIVOT_ANGLE {
+                pin_yaw = decoded_yaw.slerp(pin_yaw, PIVOT_ANGLE / swivel);
+                foot.pin = Some((pin, pin_yaw));
+            }
+            // The foot keeps its pinned heading (so its toes do not swivel)
+            // and rolls heel to toe as decoded; its ankle rises as
             // far as that roll needs to keep the toes on the floor.
             let foot_rot = pin_yaw * yaw_of(rot[ankle]).inverse() * rot[ankle];
             let toe_drop = (foot_rot * skel.offsets[toe]).y;
@@ -302,6 +316,46 @@ mod tests {
             }
         }
         assert_eq!(raw.root, locked.root);
+    }
+
+    #[test]
+    fn a_planted_foot_pivots_with_a_body_that_spins_on_it() {
+        // Standing, the whole body turning on the spot at 3 rad/s.
+        let mut raw = Motion::standing(40);
+        for (i, pose) in raw.rotations.iter_mut().enumerate() {
+            pose[joint::PELVIS] = Quat::from_rotation_y(3.0 * i as f32 / TOOL_FPS);
+        }
+        let mut locked = raw.clone();
+        let contacts = lock_feet(&mut locked, &mut PlantedFeet::default());
+        let skel = Skeleton::smpl22();
+        let mut turned_on_it = 0.0f32;
+        for (f, planted) in contacts.iter().enumerate() {
+            let (_, decoded) = global_transforms(skel, raw.root[f], &raw.rotations[f]);
+            let (_, kept) = global_transforms(skel, locked.root[f], &locked.rotations[f]);
+            for (side, &(_, _, ankle, _)) in LEGS.iter().enumerate() {
+                if !planted[side] {
+                    continue;
+                }
+                let swivel = yaw_of(kept[ankle]).angle_between(yaw_of(decoded[ankle]));
+                assert!(
+                    swivel < PIVOT_ANGLE + 0.05,
+                    "frame {f}: foot {side} held {swivel} rad off the turning leg"
+                );
+                turned_on_it = turned_on_it.max(3.0 * f as f32 / TOOL_FPS);
+            }
+        }
+        assert!(
+            turned_on_it > 2.0 * PIVOT_ANGLE,
+            "the body turned {turned_on_it} rad on a planted foot"
+        );
+        // Held at its landing heading, the leg wound up and snapped round
+        // faster than the simulator takes (50 rad/s).
+        for j in 0..JOINTS {
+            for w in locked.rotations.windows(2) {
+                let speed = w[0][j].angle_between(w[1][j]) * TOOL_FPS;
+                assert!(speed < 25.0, "joint {j} turns at {speed} rad/s");
+            }
+        }
     }
 
     #[test]
