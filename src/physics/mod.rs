@@ -12,13 +12,15 @@ mod balance;
 mod body;
 pub mod gait;
 pub mod metrics;
+mod projection;
 pub mod props;
 mod reward;
 mod sim;
 
 pub use metrics::{KinematicMetrics, kinematic_metrics, skate_ratio};
+pub use projection::Projection;
 pub use reward::{r_phy, token_rewards};
-pub use sim::{Projection, Rollout, RolloutRejected, SimState, Simulator, roll_candidates};
+pub use sim::{Rollout, RolloutRejected, SimState, Simulator, roll_candidates};
 
 /// Simulation settings (the `[physics]` table of the settings file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

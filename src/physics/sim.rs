@@ -103,6 +103,14 @@ impl SimState {
             .insert_with_parent(body::obstacle(shape, friction), fixed, &mut self.bodies);
     }
 
+    /// Whether any part of the body touches the ground or a prop, or the
+    /// body has not been stepped yet (its contacts are found in its first
+    /// step, and a body is built standing).
+    pub(super) fn supported(&self) -> bool {
+        let mut pairs = self.narrow_phase.contact_pairs().peekable();
+        pairs.peek().is_none() || pairs.any(|pair| pair.has_any_active_contact())
+    }
+
     fn body(&self, j: usize) -> &RigidBody {
         &self.bodies[self.handles.bodies[j]]
     }
@@ -146,15 +154,6 @@ pub struct Rollout {
     pub end: SimState,
     /// What the body really did, one frame per simulated frame.
     pub simulated: Motion,
-}
-
-/// A motion as the physics body played it back.
-#[derive(Debug, Clone)]
-pub struct Projection {
-    /// What the body did, one frame per frame of the motion.
-    pub motion: Motion,
-    /// Frames where the body had fallen and was stood again in the motion's pose.
-    pub resets: Vec<usize>,
 }
 
 /// The humanoid's settings and gains; rolls references out from snapshots.
@@ -310,47 +309,19 @@ impl Simulator {
         })
     }
 
-    /// What the body does playing `motion` back from rest in its first pose
-    /// (PhysDiff's physics projection): the rigid-body poses of one rollout
-    /// over the whole motion, as local joint rotations and root. Where the
-    /// body falls it is stood again in the motion's pose of that frame and
-    /// goes on, as PhysDiff resets its humanoid, so the result has every frame.
-    pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
-        if motion.is_empty() || motion.rotations.len() != motion.len() {
-            return Err(RolloutRejected::Empty);
-        }
-        let mut simulated = Motion {
-            fps: motion.fps,
-            root: Vec::with_capacity(motion.len()),
-            rotations: Vec::with_capacity(motion.len()),
+    /// Lets the assist act on the pelvis with its full bounds (`on`) or not
+    /// at all.
+    pub(super) fn hold_assist(&self, state: &mut SimState, on: bool) {
+        let Some(spring) = state.joints.get_mut(state.handles.assist, false) else {
+            return;
         };
-        let mut resets = Vec::new();
-        while simulated.len() < motion.len() {
-            let at = simulated.len();
-            if at > 0 {
-                resets.push(at);
+        for (axes, (_, _, max)) in [(LINEAR, self.assist.linear), (ANGULAR, self.assist.angular)] {
+            for axis in axes {
+                spring
+                    .data
+                    .set_motor_max_force(axis, if on { max } else { 0.0 });
             }
-            let rest = motion.slice(at..motion.len());
-            let start = self.initial_state(rest.root[0], &rest.rotations[0]);
-            let run = self.rollout(&start, &rest)?;
-            // The frame the body fell in is replayed from the reset, unless
-            // it was the first (then it is kept, so every reset moves on).
-            let keep = if run.fell {
-                (run.simulated.len() - 1).max(1)
-            } else {
-                run.simulated.len()
-            };
-            simulated
-                .root
-                .extend_from_slice(&run.simulated.root[..keep]);
-            simulated
-                .rotations
-                .extend_from_slice(&run.simulated.rotations[..keep]);
         }
-        Ok(Projection {
-            motion: simulated,
-            resets,
-        })
     }
 
     /// Sets every joint motor to the reference local rotation of frame `i`,

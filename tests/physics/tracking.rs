@@ -111,14 +111,26 @@ fn every_broken_walk_scores_below_the_clean_one() {
 #[test]
 fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
     let sim = Simulator::new(&PhysicsSettings::default());
-    // A clean walk: one rollout, no reset, the body's own (cleaner) motion.
+    // A clean walk: no reset, the body's own (cleaner) motion. Played frame
+    // by frame, without the motion's joint velocities as feed-forward, it
+    // lags the walk more than one rollout of it does (6 and 3 cm on average).
     let walk = gait::reference_walk(3.0);
     let clean = sim.project(&walk).unwrap();
     assert!(clean.resets.is_empty(), "resets at {:?}", clean.resets);
     assert_eq!(clean.motion.len(), walk.len());
     assert_eq!(clean.motion.fps, walk.fps);
-    let run = roll(&sim, &walk);
-    assert_eq!(clean.motion.root, run.simulated.root);
+    let lag: Vec<f32> = clean
+        .motion
+        .root
+        .iter()
+        .zip(&walk.root)
+        .map(|(a, b)| a.distance(*b))
+        .collect();
+    assert!(
+        mean(&lag) < 0.1,
+        "the pelvis is {} m off the walk",
+        mean(&lag)
+    );
     // Sinking 10 cm into the floor: the body's feet stay on it.
     let sinking = edited(&Motion::standing(60), |i, root, _| {
         root.y -= 0.1 * (i as f32 / 20.0).min(1.0)
@@ -143,5 +155,28 @@ fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
     assert!(
         lifted.motion.root[first].distance(rising.root[first]) < 0.1,
         "after the reset the body starts from the motion's pose"
+    );
+}
+
+#[test]
+fn the_projection_lets_a_body_in_the_air_fall_as_the_tracking_assist_does_not() {
+    let sim = Simulator::new(&PhysicsSettings::default());
+    // Standing 40 cm above the floor: nothing holds the body up there, but
+    // the assist of a rollout pulls it toward the motion with half its weight.
+    let hovering = edited(&Motion::standing(12), |_, root, _| root.y += 0.4);
+    // Frames 0 and 6 are the poses after the first and the seventh step.
+    let drop = |m: &Motion| m.root[0].y - m.root[6].y;
+    let fall = 0.5 * 9.81 * ((7.0f32 / 30.0).powi(2) - (1.0f32 / 30.0).powi(2));
+    let projected = sim.project(&hovering).unwrap();
+    assert!(
+        drop(&projected.motion) > 0.9 * fall,
+        "the projected body fell {} m in 0.2 s (free fall {fall} m)",
+        drop(&projected.motion)
+    );
+    let held = roll(&sim, &hovering);
+    assert!(
+        drop(&held.simulated) < 0.7 * fall,
+        "the tracked body fell {} m in 0.2 s",
+        drop(&held.simulated)
     );
 }

@@ -1,0 +1,71 @@
+//! PhysDiff's physics projection: what the humanoid does playing a motion
+//! back from rest in its first pose.
+
+use super::sim::{RolloutRejected, Simulator};
+use crate::motion::Motion;
+
+/// A motion as the physics body played it back.
+#[derive(Debug, Clone)]
+pub struct Projection {
+    /// What the body did, one frame per frame of the motion.
+    pub motion: Motion,
+    /// Frames where the body had fallen and was stood again in the motion's pose.
+    pub resets: Vec<usize>,
+}
+
+impl Simulator {
+    /// What the body does playing `motion` back from rest in its first pose
+    /// (PhysDiff's physics projection): its rigid-body poses, as local joint
+    /// rotations and root, one frame per frame of the motion.
+    ///
+    /// The body is stepped one frame at a time, each a one-frame rollout
+    /// from the state the last one reached, so the assist can let go of the
+    /// pelvis while no part of the body touches anything: nothing holds a
+    /// body up in the air, so a jump flies as the body took off and falls
+    /// at g, where the assist would hold it toward the motion's (higher)
+    /// arc. A one-frame rollout gives the joint motors no velocity
+    /// feed-forward, so they follow the motion softer and a little later
+    /// than a rollout of the whole motion does; with it the knees fold
+    /// faster than a crouching body can fall and pull the feet into a hop.
+    /// Where the body falls it is stood again in the motion's pose of that
+    /// frame and goes on, as PhysDiff resets its humanoid.
+    pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
+        if motion.is_empty() || motion.rotations.len() != motion.len() {
+            return Err(RolloutRejected::Empty);
+        }
+        let n = motion.len();
+        let mut simulated = Motion {
+            fps: motion.fps,
+            root: Vec::with_capacity(n),
+            rotations: Vec::with_capacity(n),
+        };
+        let mut resets = Vec::new();
+        let mut state = self.initial_state(motion.root[0], &motion.rotations[0]);
+        // Whether the body was just stood up: a fall in its first frame is
+        // kept, so every reset moves on.
+        let mut fresh = true;
+        let mut i = 0;
+        while i < n {
+            let supported = state.supported();
+            self.hold_assist(&mut state, supported);
+            let run = self.rollout(&state, &motion.slice(i..i + 1))?;
+            if run.fell && !fresh {
+                resets.push(i);
+                state = self.initial_state(motion.root[i], &motion.rotations[i]);
+                fresh = true;
+                continue;
+            }
+            simulated.root.extend_from_slice(&run.simulated.root);
+            simulated
+                .rotations
+                .extend_from_slice(&run.simulated.rotations);
+            state = run.end;
+            fresh = false;
+            i += 1;
+        }
+        Ok(Projection {
+            motion: simulated,
+            resets,
+        })
+    }
+}
