@@ -67,6 +67,15 @@ impl Default for PhysicsSettings {
             // falls; 3 x 6 (0.70) 13; 2 x 12 (0.71) 6 but the seat no longer
             // carries the body; 2 x 8 (0.59) 9 and standing 0.947. Without
             // rapier's stabilization iteration (0.95) 14 fall.
+            // Fewer substeps with more iterations track the walks better but
+            // not the runs (fixed walk mean R / Bandai grounded mean R / run
+            // family mean R / Bandai falls; 4 x 8: 0.622 / 0.635 / 0.393 / 8):
+            // 1 x 32 (0.73) 0.718 / 0.644 / 0.222 / 2, and jog_energetic falls
+            // and the seat no longer carries the body; 1 x 24 (0.61) 0.702 /
+            // 0.618 / 0.203 / 2; 2 x 16 (0.82) 0.638 / 0.644 / 0.238 / 3;
+            // 2 x 20 (0.94) 0.646 / 0.658 / 0.325 / 1, but
+            // walk_forward_energetic falls and the seat no longer carries
+            // the body.
             substeps: 4,
             solver_iterations: 8,
             joint_stiffness: 1000.0,
