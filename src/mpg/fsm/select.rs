@@ -35,14 +35,28 @@ pub enum Selection {
 }
 
 /// Indices of the at most `k` candidates the simulator accepted, highest
-/// R_phy first (ties keep the proposal order).
+/// R_phy first (ties keep the proposal order). A candidate with the same
+/// tokens as one already kept is the same motion with the same R_phy, so it
+/// does not take a slot: the slots go to motions that differ.
 pub fn top_k(candidates: &[Candidate], k: usize) -> Vec<usize> {
     let mut eligible: Vec<usize> = (0..candidates.len())
         .filter(|&i| candidates[i].rejected.is_none())
         .collect();
     eligible.sort_by(|&a, &b| candidates[b].r_phy.total_cmp(&candidates[a].r_phy));
-    eligible.truncate(k.max(1));
-    eligible
+    let k = k.max(1);
+    let mut kept: Vec<usize> = Vec::with_capacity(k.min(eligible.len()));
+    for i in eligible {
+        if kept.len() == k {
+            break;
+        }
+        if !kept
+            .iter()
+            .any(|&j| candidates[j].tokens == candidates[i].tokens)
+        {
+            kept.push(i);
+        }
+    }
+    kept
 }
 
 /// The rule over candidates whose R_phy is set and whose R_sem is set for
@@ -86,10 +100,11 @@ pub fn clamp_r_sem(r_sem: f32) -> f32 {
 mod tests {
     use super::*;
 
-    /// A candidate from (R_phy, R_sem), `None` R_phy meaning rejected.
-    fn cand(r_phy: Option<f32>, r_sem: f32) -> Candidate {
+    /// A candidate proposing `tokens`, from (R_phy, R_sem), `None` R_phy
+    /// meaning rejected.
+    fn cand(tokens: Vec<u16>, r_phy: Option<f32>, r_sem: f32) -> Candidate {
         Candidate {
-            tokens: vec![0],
+            tokens,
             r_phy: r_phy.unwrap_or(0.0),
             r_sem,
             r_total: 0.0,
@@ -183,7 +198,10 @@ mod tests {
             },
         ];
         for row in rows {
-            let cands: Vec<Candidate> = row.cands.iter().map(|&(p, s)| cand(p, s)).collect();
+            let cands: Vec<Candidate> = (0..)
+                .zip(&row.cands)
+                .map(|(i, &(p, s))| cand(vec![i], p, s))
+                .collect();
             assert_eq!(top_k(&cands, row.rule.top_k), row.top, "{}", row.why);
             let got = match select(&row.rule, &cands) {
                 Selection::NoneEligible => None,
@@ -199,6 +217,23 @@ mod tests {
             };
             assert_eq!(got, row.want, "{}", row.why);
         }
+    }
+
+    #[test]
+    fn a_repeated_proposal_does_not_take_a_second_slot() {
+        // The generator proposed [7, 7] three times; the rising [7, 9] has a
+        // lower R_phy but is the only other motion, so it is kept and scored.
+        let cands = vec![
+            cand(vec![7, 7], Some(0.9), 0.1),
+            cand(vec![7, 7], Some(0.9), 0.1),
+            cand(vec![7, 9], Some(0.8), 0.6),
+            cand(vec![7, 7], Some(0.9), 0.1),
+        ];
+        assert_eq!(top_k(&cands, 2), vec![0, 2]);
+        assert!(matches!(
+            select(&RULE, &cands),
+            Selection::Chosen { index: 2, .. }
+        ));
     }
 
     #[test]
