@@ -15,9 +15,6 @@ use rayon::prelude::*;
 /// standing clip and from a sprint put 0 and 3.7 m/s back to back: played
 /// as decoded, that is 11 g for one frame and the body falls.
 const MAX_ROOT_ACCELERATION: f32 = 5.0;
-/// The largest change of the decoded heading's turning rate, rad/s^2: a
-/// spin reaches its 3.6 rad/s in about four frames instead of one.
-const MAX_YAW_ACCELERATION: f32 = 30.0;
 /// The fastest the pelvis height offset between two tokens is blended away,
 /// m/s (a brisk stand-up): a crouch followed by a walking token would
 /// otherwise rise 0.4 m in the blend's four frames.
@@ -53,8 +50,6 @@ pub struct DecodeState {
     /// per frame in the world frame: the speed the next token's root starts
     /// from.
     velocity: Vec2,
-    /// Heading change of the last decoded frame, radians per frame.
-    yaw_rate: f32,
 }
 
 impl DecodeState {
@@ -66,7 +61,6 @@ impl DecodeState {
             last: None,
             feet: PlantedFeet::default(),
             velocity: Vec2::ZERO,
-            yaw_rate: 0.0,
         }
     }
 
@@ -224,7 +218,19 @@ impl Codebook {
     ) {
         let start_heading = Quat::from_rotation_y(state.heading);
         let max_velocity_change = MAX_ROOT_ACCELERATION / (TOOL_FPS * TOOL_FPS);
-        let max_yaw_change = MAX_YAW_ACCELERATION / (TOOL_FPS * TOOL_FPS);
+        // What the token's root velocity differs by from the one decoded
+        // last, shrunk at a body's pace: only the join is ramped, the
+        // token's own changes of speed play as captured. The first token of
+        // a motion has nothing to continue. (The turning rate is not ramped:
+        // upside down in a cartwheel the heading is not a direction the body
+        // turns to, and holding its rate back sends the path astray.)
+        let mut velocity_offset = match state.last {
+            Some(_) => {
+                let first = start_heading * Vec3::new(clip[0].velocity.x, 0.0, clip[0].velocity.y);
+                state.velocity - Vec2::new(first.x, first.z)
+            }
+            None => Vec2::ZERO,
+        };
         let offset = state.last.map(|last| {
             let pose: Pose = std::array::from_fn(|j| {
                 let (q0, q1) = (clip[0].pose[j], clip[1].pose[j]);
@@ -236,12 +242,12 @@ impl Codebook {
             (pose, last.height - before)
         });
         // The share of the offset blended away each frame: over
-        // `blend_frames`, or slower for a large height offset; what is left
-        // at the token's end is in its last frame, so the next join's offset
-        // carries it on.
-        let fade = offset.as_ref().map_or(1.0, |(_, height)| {
-            let by_blend = 1.0 / (self.blend_frames + 1) as f32;
-            by_blend.min(MAX_JOIN_RISE_SPEED / TOOL_FPS / height.abs().max(1e-6))
+        // `blend_frames`, the height more slowly when its offset is large;
+        // what is left at the token's end is in its last frame, so the next
+        // join's offset carries it on.
+        let pose_fade = 1.0 / (self.blend_frames + 1) as f32;
+        let height_fade = offset.as_ref().map_or(1.0, |(_, height)| {
+            pose_fade.min(MAX_JOIN_RISE_SPEED / TOOL_FPS / height.abs().max(1e-6))
         });
         let mut frame = TokenFrame {
             pose: clip[0].pose,
@@ -251,15 +257,16 @@ impl Codebook {
         };
         for (i, source) in clip.iter().enumerate() {
             frame = *source;
-            let w = 1.0 - (i + 1) as f32 * fade;
             if let Some((pose_offset, height_offset)) = &offset
                 && self.blend_frames > 0
-                && w > 0.0
             {
-                for (q, off) in frame.pose.iter_mut().zip(pose_offset) {
-                    *q = (Quat::IDENTITY.slerp(*off, w) * *q).normalize();
+                let w = 1.0 - (i + 1) as f32 * pose_fade;
+                if w > 0.0 {
+                    for (q, off) in frame.pose.iter_mut().zip(pose_offset) {
+                        *q = (Quat::IDENTITY.slerp(*off, w) * *q).normalize();
+                    }
                 }
-                frame.height += height_offset * w;
+                frame.height += height_offset * (1.0 - (i + 1) as f32 * height_fade).max(0.0);
             }
             let mut pose = frame.pose;
             pose[0] = Quat::from_rotation_y(state.heading) * pose[0];
@@ -267,13 +274,10 @@ impl Codebook {
                 .push(Vec3::new(state.position.x, frame.height, state.position.y));
             out.rotations.push(pose);
             let step = start_heading * Vec3::new(frame.velocity.x, 0.0, frame.velocity.y);
-            let wanted = Vec2::new(step.x, step.z) - state.velocity;
-            state.velocity += wanted.clamp_length_max(max_velocity_change);
+            velocity_offset *=
+                (1.0 - max_velocity_change / velocity_offset.length().max(1e-9)).max(0.0);
+            state.velocity = Vec2::new(step.x, step.z) + velocity_offset;
             state.position += state.velocity;
-            state.yaw_rate +=
-                (frame.yaw_rate - state.yaw_rate).clamp(-max_yaw_change, max_yaw_change);
-            // The frame remembers the turn it made, for `last_heading`.
-            frame.yaw_rate = state.yaw_rate;
             state.heading = super::features::wrap_angle(state.heading + frame.yaw_rate);
         }
         state.last = Some(frame);
@@ -414,7 +418,7 @@ mod tests {
     }
 
     #[test]
-    fn the_root_speeds_up_slows_down_and_turns_as_fast_as_a_body_can() {
+    fn the_root_speeds_up_and_slows_down_across_joins_as_fast_as_a_body_can() {
         use crate::tokens::test_motions::walking;
         let mut set = training_set();
         set.push(walking(120, 1.0, 3.0, 0.0));
@@ -422,7 +426,7 @@ mod tests {
         let still = book.encode(&Motion::standing(24));
         let (walk, spin) = (book.encode(&set[4]), book.encode(&set[12]));
         // Standing, walking at 1.2 m/s, standing, turning at 3 rad/s,
-        // standing: as the tokens play, each join is one frame.
+        // standing: as the tokens play, each start and stop is one frame.
         let tokens: Vec<Token> = [&still, &walk, &still, &spin, &still]
             .into_iter()
             .flatten()
@@ -434,9 +438,13 @@ mod tests {
             .windows(2)
             .map(|w| Vec2::new(w[1].x - w[0].x, w[1].z - w[0].z) * TOOL_FPS)
             .collect();
+        // At each join (a token's first frame); inside a token the speed
+        // changes as the token was captured.
         let acceleration = velocity
             .windows(2)
-            .map(|w| (w[1] - w[0]).length() * TOOL_FPS)
+            .enumerate()
+            .filter(|(i, _)| (i + 1) % FRAMES_PER_TOKEN == 0)
+            .map(|(_, w)| (w[1] - w[0]).length() * TOOL_FPS)
             .fold(0.0, f32::max);
         assert!(
             acceleration <= MAX_ROOT_ACCELERATION * 1.001,
@@ -447,25 +455,6 @@ mod tests {
             top_speed > 1.1,
             "the walk still gets going: {top_speed} m/s"
         );
-        let heading: Vec<f32> = m
-            .rotations
-            .iter()
-            .map(|p| super::super::features::heading(p[0]))
-            .collect();
-        let turning: Vec<f32> = heading
-            .windows(2)
-            .map(|w| super::super::features::wrap_angle(w[1] - w[0]) * TOOL_FPS)
-            .collect();
-        let yaw_acceleration = turning
-            .windows(2)
-            .map(|w| (w[1] - w[0]).abs() * TOOL_FPS)
-            .fold(0.0, f32::max);
-        assert!(
-            yaw_acceleration <= MAX_YAW_ACCELERATION * 1.01,
-            "{yaw_acceleration} rad/s^2"
-        );
-        let top_turn = turning.iter().map(|t| t.abs()).fold(0.0, f32::max);
-        assert!(top_turn > 2.5, "the spin still turns: {top_turn} rad/s");
     }
 
     #[test]
