@@ -253,9 +253,9 @@ pub(crate) fn build(
             // target carried by the joint frame: the lock tracked worse (fixed
             // walk mean R 0.595 against 0.622 at 4 x 8; at 1 x 32 the walk
             // 0.790 against 0.718 but the Bandai clips 0.618 against 0.644)
-            // for 9% more instructions, and rapier 0.36
-            // batches joints in SIMD only in colours of 64 or more, which one
-            // 21-joint body never has.
+            // for 9% more instructions, and rapier 0.36 batches joints in
+            // SIMD only in colours of 64 or more, which one 21-joint body
+            // never has.
             let (kp, kd) = gains[j];
             for axis in ANGULAR {
                 data.set_motor_model(axis, MotorModel::ForceBased)

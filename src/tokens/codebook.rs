@@ -207,9 +207,10 @@ impl Codebook {
     /// frame decoded last fades out over `blend_frames` (a large height
     /// offset more slowly). The join so keeps its speed instead of pausing
     /// and does not pop (rotations, height). The root path is integrated
-    /// from the token's velocities and turning rates, changed no faster
-    /// than a body can change them: a join from standing into a sprint
-    /// speeds up over a few tokens instead of in one frame.
+    /// from the token's velocities and turning rates; at a join the
+    /// velocity moves from the one decoded last no faster than a body can
+    /// change it, so standing into a sprint speeds up over a few tokens
+    /// instead of in one frame.
     fn play(
         &self,
         clip: &[TokenFrame; FRAMES_PER_TOKEN],

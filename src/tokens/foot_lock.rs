@@ -5,7 +5,8 @@
 //! down (at its resting height, so it neither floats nor sinks) and keeps the
 //! orientation it landed with, so the toes stay put too (it pivots only with
 //! a body that turns on it). The leg reaches the pin by two-bone IK from the
-//! hip (the pelvis, spine and arms are left as they are). The IK leg is blended in over `BLEND_IN_FRAMES` after touch-down.
+//! hip (the pelvis, spine and arms are left as they are). The IK leg is
+//! blended in over `BLEND_IN_FRAMES` after touch-down.
 //! After lift-off the pin first catches up with the decoded ankle, rising as
 //! it rises but slower than a skating foot while it is still on the floor (a
 //! foot sliding back to where the decoded leg went is skating too), and the
@@ -160,7 +161,7 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
             // The foot keeps its pinned heading (so its toes do not swivel)
             // and rolls heel to toe as decoded; its ankle rises as
             // far as that roll needs to keep the toes on the floor.
-            let foot_rot = pin_yaw * yaw_of(rot[ankle]).inverse() * rot[ankle];
+            let foot_rot = pin_yaw * decoded_yaw.inverse() * rot[ankle];
             let toe_drop = (foot_rot * skel.offsets[toe]).y;
             let floor = rest_ankle.max(rest_toe - toe_drop);
             let pin = if foot.planted {

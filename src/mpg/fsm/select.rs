@@ -99,10 +99,11 @@ pub fn clamp_r_sem(r_sem: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tokens::Token;
 
     /// A candidate proposing `tokens`, from (R_phy, R_sem), `None` R_phy
     /// meaning rejected.
-    fn cand(tokens: Vec<u16>, r_phy: Option<f32>, r_sem: f32) -> Candidate {
+    fn cand(tokens: Vec<Token>, r_phy: Option<f32>, r_sem: f32) -> Candidate {
         Candidate {
             tokens,
             r_phy: r_phy.unwrap_or(0.0),
