@@ -1,4 +1,4 @@
-//! k-means over flat f32 vectors: greedy k-means++ start, Lloyd iterations with a
+//! k-means over flat f32 vectors: k-means++ start, Lloyd iterations with a
 //! parallel assignment step. Deterministic for a seed: every sum runs in point
 //! order and ties go to the lower centroid index.
 
@@ -88,16 +88,11 @@ fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
-/// Greedy k-means++ (as scikit-learn's): each new centroid is the best of a
-/// few candidates drawn with probability proportional to the squared distance
-/// to the nearest centroid so far, the one that leaves the least distance in
-/// all. One draw alone can land between two tight groups of windows (two held
-/// poses a few clips show, an arm raised and an arm pointing) and Lloyd's
-/// iterations then keep them in one entry that plays neither.
+/// k-means++: each new centroid drawn with probability proportional to the
+/// squared distance to the nearest centroid so far.
 fn plus_plus(points: &[f32], dim: usize, k: usize, seed: u64) -> Vec<f32> {
     let n = points.len() / dim;
     let row = |i: usize| &points[i * dim..(i + 1) * dim];
-    let trials = 2 + (k as f64).ln().floor() as usize;
     let mut rng = Rng::new(seed);
     let mut centroids = Vec::with_capacity(k * dim);
     centroids.extend_from_slice(row(rng.below(n)));
@@ -107,39 +102,29 @@ fn plus_plus(points: &[f32], dim: usize, k: usize, seed: u64) -> Vec<f32> {
         .collect();
     while centroids.len() < k * dim {
         let total: f64 = d2.iter().map(|&d| d as f64).sum();
-        let mut draw = || {
-            if total <= 0.0 {
-                return rng.below(n);
-            }
+        let pick = if total > 0.0 {
             let mut target = rng.next_f64() * total;
+            let mut chosen = n - 1;
             for (i, &d) in d2.iter().enumerate() {
                 target -= d as f64;
                 if target < 0.0 {
-                    return i;
+                    chosen = i;
+                    break;
                 }
             }
-            n - 1
+            chosen
+        } else {
+            rng.below(n)
         };
-        let candidates: Vec<usize> = (0..trials).map(|_| draw()).collect();
-        // The candidate that leaves the least distance in all (ties to the
-        // earlier draw), with the distances it leaves.
-        let mut best: Option<(f64, usize, Vec<f32>)> = None;
-        for c in candidates {
-            let with: Vec<f32> = d2
-                .par_iter()
-                .enumerate()
-                .map(|(i, &d)| d.min(squared_distance(row(i), row(c))))
-                .collect();
-            let sum: f64 = with.iter().map(|&d| d as f64).sum();
-            if best.as_ref().is_none_or(|(b, _, _)| sum < *b) {
-                best = Some((sum, c, with));
-            }
-        }
-        let Some((_, pick, with)) = best else {
-            break;
-        };
+        let start = centroids.len();
         centroids.extend_from_slice(row(pick));
-        d2 = with;
+        let newest = &centroids[start..];
+        d2.par_iter_mut().enumerate().for_each(|(i, d)| {
+            let nd = squared_distance(row(i), newest);
+            if nd < *d {
+                *d = nd;
+            }
+        });
     }
     centroids
 }
