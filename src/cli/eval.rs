@@ -50,6 +50,11 @@ pub struct Row {
     pub flagged_segments: usize,
     /// The accepted steps whose simulated body fell.
     pub falls: Vec<Fall>,
+    /// Phys-Err of the simulated export (the body playing the whole motion
+    /// back); `None` when it could not play it.
+    pub phys_err_simulated_mm: Option<KinematicMetrics>,
+    /// Frames where that body fell and was stood again.
+    pub simulated_falls: Vec<usize>,
     /// Why the run failed, when it did.
     pub error: Option<String>,
 }
@@ -100,6 +105,13 @@ pub struct Evaluation {
     pub elapsed_ms_median: f64,
     /// Every fall, prompt by prompt.
     pub falls: Vec<Fall>,
+    /// Means of the simulated exports' Phys-Err over the prompts whose
+    /// motion the body could play back.
+    pub phys_err_simulated_mm: KinematicMetrics,
+    /// Falls of the body playing the whole motions back, and in how many
+    /// prompts.
+    pub simulated_falls: usize,
+    pub simulated_falls_prompts: usize,
     pub settings: MpgSettings,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rows: Option<Vec<Row>>,
@@ -160,6 +172,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                     elapsed_ms: r.elapsed_ms,
                     flagged_segments: outcome.summary.flagged_segments,
                     falls: falls_of(&outcome.session, seed),
+                    phys_err_simulated_mm: r.phys_err_simulated_mm,
+                    simulated_falls: r.simulated_falls,
                     error: None,
                 }
             }
@@ -174,6 +188,8 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                 elapsed_ms: 0.0,
                 flagged_segments: 0,
                 falls: Vec::new(),
+                phys_err_simulated_mm: None,
+                simulated_falls: Vec::new(),
                 error: Some(e.to_string()),
             },
         };
@@ -203,12 +219,8 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
     };
     let mut elapsed: Vec<f64> = made.iter().map(|r| r.elapsed_ms).collect();
     elapsed.sort_by(f64::total_cmp);
-    let phys_err_mm = KinematicMetrics {
-        penetrate: mean(&|r| r.phys_err_mm.penetrate),
-        float: mean(&|r| r.phys_err_mm.float),
-        skate: mean(&|r| r.phys_err_mm.skate),
-        total: mean(&|r| r.phys_err_mm.total),
-    };
+    let phys_err_mm = mean_metrics(made.iter().map(|r| r.phys_err_mm));
+    let phys_err_simulated_mm = mean_metrics(made.iter().filter_map(|r| r.phys_err_simulated_mm));
     Evaluation {
         prompts: rows.len(),
         success_rate: rows.iter().filter(|r| r.success).count() as f32 / rows.len().max(1) as f32,
@@ -218,9 +230,34 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
         r_sem_mean: mean(&|r| r.r_sem),
         elapsed_ms_median: median(&elapsed),
         falls: rows.iter().flat_map(|r| r.falls.clone()).collect(),
+        phys_err_simulated_mm,
+        simulated_falls: rows.iter().map(|r| r.simulated_falls.len()).sum(),
+        simulated_falls_prompts: rows
+            .iter()
+            .filter(|r| !r.simulated_falls.is_empty())
+            .count(),
         settings,
         rows: keep_rows.then_some(rows),
     }
+}
+
+/// The component-wise mean of `metrics` (zeros for none).
+fn mean_metrics(metrics: impl Iterator<Item = KinematicMetrics>) -> KinematicMetrics {
+    let (mut sum, mut n) = (KinematicMetrics::default(), 0.0);
+    for m in metrics {
+        sum.penetrate += m.penetrate;
+        sum.float += m.float;
+        sum.skate += m.skate;
+        sum.total += m.total;
+        n += 1.0;
+    }
+    if n > 0.0 {
+        sum.penetrate /= n;
+        sum.float /= n;
+        sum.skate /= n;
+        sum.total /= n;
+    }
+    sum
 }
 
 /// The median of sorted values (0 for none).
@@ -236,11 +273,14 @@ fn print_row(row: &Row) {
     match &row.error {
         Some(e) => println!("FAIL  {}: {e}", row.prompt),
         None => println!(
-            "{}  R_phy {:.3}  R_sem {:.3}  Phys-Err {:6.1} mm  skate ratio {:.3}  {:6.0} ms  {}",
+            "{}  R_phy {:.3}  R_sem {:.3}  Phys-Err {:6.1} mm (simulated {:>6}, {} falls)  skate ratio {:.3}  {:6.0} ms  {}",
             if row.success { "ok  " } else { "fell" },
             row.r_phy,
             row.r_sem,
             row.phys_err_mm.total,
+            row.phys_err_simulated_mm
+                .map_or_else(|| "-".to_string(), |m| format!("{:.1}", m.total)),
+            row.simulated_falls.len(),
             row.skate_ratio,
             row.elapsed_ms,
             row.prompt
@@ -266,6 +306,11 @@ fn print_summary(e: &Evaluation) {
         e.r_phy_mean,
         e.r_sem_mean,
         e.elapsed_ms_median
+    );
+    let s = &e.phys_err_simulated_mm;
+    println!(
+        "simulated export: Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}); the body fell {} times in {} prompts playing the motions back",
+        s.total, s.penetrate, s.float, s.skate, e.simulated_falls, e.simulated_falls_prompts
     );
     for f in &e.falls {
         println!(

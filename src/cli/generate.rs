@@ -177,6 +177,9 @@ pub struct Report {
     /// Phys-Err of what the physics body did playing the motion back (what
     /// `--motion simulated` writes); null when it could not play it.
     pub phys_err_simulated_mm: Option<KinematicMetrics>,
+    /// Frames where the body playing the motion back had fallen and was
+    /// stood again in the motion's pose: a simulated export jumps there.
+    pub simulated_falls: Vec<usize>,
     pub elapsed_ms: f64,
     pub settings: MpgSettings,
     pub warnings: Vec<String>,
@@ -207,7 +210,11 @@ impl Report {
             success: outcome.summary.success,
             phys_err_mm: outcome.metrics,
             drift_m: outcome.drift,
-            phys_err_simulated_mm: outcome.simulated_metrics,
+            phys_err_simulated_mm: outcome.playback.as_ref().map(|p| p.metrics),
+            simulated_falls: outcome
+                .playback
+                .as_ref()
+                .map_or_else(Vec::new, |p| p.falls.clone()),
             elapsed_ms: outcome.elapsed.as_secs_f64() * 1000.0,
             settings: s.settings.clone(),
             // The plan's approximations first, then what the run met.
@@ -339,13 +346,32 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         write_output(path, &outcome, &config.export, &parts.simulator)
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    let report = Report::new(&outcome);
+    let mut report = Report::new(&outcome);
+    if config.export.motion == MotionSource::Simulated
+        && !args.out.is_empty()
+        && !report.simulated_falls.is_empty()
+    {
+        report.warnings.push(format!(
+            "the simulated body fell playing the motion back and was stood again in its pose at frame{} {}: the files jump there (the kinematic motion has no such jump)",
+            if report.simulated_falls.len() == 1 { "" } else { "s" },
+            list_frames(&report.simulated_falls)
+        ));
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_human(&report, &args.out);
     }
     Ok(())
+}
+
+/// Frame numbers for a message: "12, 40 and 77".
+fn list_frames(frames: &[usize]) -> String {
+    let words: Vec<String> = frames.iter().map(usize::to_string).collect();
+    match words.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => words.concat(),
+    }
 }
 
 fn progress_bar() -> ProgressBar {
@@ -388,9 +414,15 @@ fn print_human(report: &Report, outs: &[PathBuf]) {
             s.frames
         );
     }
-    let simulated = report
-        .phys_err_simulated_mm
-        .map_or_else(String::new, |m| format!(" ({:.1} mm simulated)", m.total));
+    let simulated = match (report.phys_err_simulated_mm, report.simulated_falls.len()) {
+        (None, _) => String::new(),
+        (Some(m), 0) => format!(" ({:.1} mm simulated)", m.total),
+        (Some(m), n) => format!(
+            " ({:.1} mm simulated, where the body fell {n} time{})",
+            m.total,
+            if n == 1 { "" } else { "s" }
+        ),
+    };
     println!(
         "{} frames at {} fps, {} tokens; R_phy {:.3}, R_sem {:.3}, {}; Phys-Err {:.1} mm{simulated}",
         report.frames,

@@ -33,13 +33,23 @@ pub struct Outcome {
     pub motion: Motion,
     /// PhysDiff's Penetrate, Float, Skate and Phys-Err of `motion`, mm.
     pub metrics: KinematicMetrics,
-    /// The same of what the physics body did playing `motion` back (the
-    /// simulated export); `None` when the body could not play it.
-    pub simulated_metrics: Option<KinematicMetrics>,
+    /// What the physics body did playing `motion` back (the simulated
+    /// export); `None` when the body could not play it.
+    pub playback: Option<Playback>,
     pub elapsed: Duration,
     pub warnings: Vec<String>,
     /// How far the simulated body was from the motion's root.
     pub drift: Drift,
+}
+
+/// The simulated export of a finished run, measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Playback {
+    /// PhysDiff's Penetrate, Float, Skate and Phys-Err of what the body did, mm.
+    pub metrics: KinematicMetrics,
+    /// Frames where the body had fallen and was stood again in the motion's
+    /// pose: the simulated motion jumps there.
+    pub falls: Vec<usize>,
 }
 
 /// Distance from the simulated pelvis to the motion's root at the last
@@ -111,17 +121,16 @@ pub async fn run_to_end(
                 let motion = parts.decode(&session.tokens());
                 let metrics = kinematic_metrics(&motion.joints(), motion.fps);
                 let drift = Drift::measure(&session, &motion, &ends);
-                let simulated_metrics = parts
-                    .simulator
-                    .project(&motion)
-                    .ok()
-                    .map(|p| kinematic_metrics(&p.motion.joints(), p.motion.fps));
+                let playback = parts.simulator.project(&motion).ok().map(|p| Playback {
+                    metrics: kinematic_metrics(&p.motion.joints(), p.motion.fps),
+                    falls: p.resets,
+                });
                 return Ok(Outcome {
                     session: *session,
                     summary,
                     motion,
                     metrics,
-                    simulated_metrics,
+                    playback,
                     elapsed: started.elapsed(),
                     warnings,
                     drift,

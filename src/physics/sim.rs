@@ -31,6 +31,13 @@ const MAX_JOINT_SPEED: f32 = 50.0;
 const MAX_QUAT_LENGTH_ERROR: f32 = 0.1;
 /// A simulated body this fast has blown up, m/s.
 const DIVERGED_SPEED: f32 = 100.0;
+/// A body whose pelvis stays tipped more than this from the reference's
+/// for `FALL_TILT_SECONDS` has fallen, whatever holds it, rad (30 degrees).
+/// The joint distance alone misses a body the assist holds leaning like a
+/// plank on planted feet: after a sprint that stops, the body leaned 36-39
+/// degrees for four seconds with its joints 0.33 m from the reference.
+const FALL_TILT: f32 = 0.52;
+const FALL_TILT_SECONDS: f32 = 0.5;
 
 /// Why a candidate was not simulated (or its simulation was thrown away).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -77,6 +84,10 @@ pub struct SimState {
     broad_phase: BroadPhaseBvh,
     narrow_phase: NarrowPhase,
     handles: Handles,
+    /// Frames in a row the pelvis has been tipped beyond `FALL_TILT` from
+    /// the reference, carried across rollouts so a fall is seen whether the
+    /// body is stepped one frame at a time or a whole step at once.
+    tipped_frames: usize,
 }
 
 impl std::fmt::Debug for SimState {
@@ -142,7 +153,9 @@ pub struct Rollout {
     /// Reward per reference frame, in [0, 1]; 0 for the frames after a fall.
     pub rewards: Vec<f32>,
     /// Whether the body fell (its joints ended up on average farther than
-    /// `fall_distance` from the reference); simulation stops there.
+    /// `fall_distance` from the reference, or its pelvis stayed tipped more
+    /// than 30 degrees from the reference's for half a second); simulation
+    /// stops there.
     pub fell: bool,
     /// Assist wrench per simulated frame, in units of body weight (force / m g
     /// plus torque / (m g x 1 m)).
@@ -228,6 +241,7 @@ impl Simulator {
             islands: IslandManager::new(),
             broad_phase: BroadPhaseBvh::default(),
             narrow_phase: NarrowPhase::new(),
+            tipped_frames: 0,
         }
     }
 
@@ -293,7 +307,14 @@ impl Simulator {
             let (root, pose) = state.pose();
             simulated.root.push(root);
             simulated.rotations.push(pose);
-            if error.pos > self.settings.fall_distance {
+            if pelvis_tilt(&state, &targets, i) > FALL_TILT {
+                state.tipped_frames += 1;
+            } else {
+                state.tipped_frames = 0;
+            }
+            if error.pos > self.settings.fall_distance
+                || state.tipped_frames as f32 >= FALL_TILT_SECONDS * fps
+            {
                 fell = true;
                 break;
             }
@@ -517,6 +538,13 @@ impl Reference {
         let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };
         rotation_vector(self.local[b][j] * self.local[a][j].inverse()) * self.fps
     }
+}
+
+/// The angle between the simulated pelvis's up axis and the reference's at
+/// frame `i`, rad (a turn about the vertical does not count).
+fn pelvis_tilt(state: &SimState, targets: &Reference, i: usize) -> f32 {
+    let up = |q: Quat| q * Vec3::Y;
+    up(*state.body(joint::PELVIS).rotation()).angle_between(up(targets.rot[i][joint::PELVIS]))
 }
 
 /// Tracking error of the simulated body against frame `i`; `None` when the

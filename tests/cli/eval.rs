@@ -57,6 +57,30 @@ fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
         let falls = row["falls"].as_array().unwrap();
         assert_eq!(falls.is_empty(), row["success"].as_bool().unwrap(), "{row}");
     }
+    // The simulated export's falls add up from the rows, and its Phys-Err
+    // is each played-back motion's.
+    let played_falls: Vec<usize> = rows
+        .iter()
+        .map(|r| r["simulated_falls"].as_array().unwrap().len())
+        .collect();
+    assert_eq!(
+        mpg["simulated_falls"].as_u64().unwrap() as usize,
+        played_falls.iter().sum::<usize>()
+    );
+    assert_eq!(
+        mpg["simulated_falls_prompts"].as_u64().unwrap() as usize,
+        played_falls.iter().filter(|&&n| n > 0).count()
+    );
+    let simulated: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r["phys_err_simulated_mm"]["total"].as_f64())
+        .collect();
+    assert_eq!(simulated.len(), rows.len(), "every motion plays back");
+    let mean = simulated.iter().sum::<f64>() / simulated.len() as f64;
+    assert!(
+        (mean - mpg["phys_err_simulated_mm"]["total"].as_f64().unwrap()).abs() < 1e-3,
+        "{mean}"
+    );
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     let err = |v: &Value| v["phys_err_mm"]["total"].as_f64().unwrap();
     eprintln!(

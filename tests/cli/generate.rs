@@ -267,6 +267,24 @@ fn the_simulated_export_is_another_file_numpy_reads_with_the_phys_err_reported()
         first["phys_err_simulated_mm"],
         again["phys_err_simulated_mm"]
     );
+    // Where the played-back body fell (frames inside the motion), a
+    // simulated export says so; a kinematic one has no jump to warn of.
+    let frames = first["frames"].as_u64().unwrap();
+    let falls = again["simulated_falls"].as_array().unwrap();
+    assert_eq!(&first["simulated_falls"], &again["simulated_falls"]);
+    assert!(
+        falls.iter().all(|f| f.as_u64().unwrap() < frames),
+        "{falls:?}"
+    );
+    let warned = |r: &Value| {
+        r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("fell playing the motion back"))
+    };
+    assert_eq!(warned(&again), !falls.is_empty(), "{again}");
+    assert!(!warned(&first), "{first}");
 
     numpy(
         "import sys, numpy as np\n\

@@ -159,6 +159,34 @@ fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
 }
 
 #[test]
+fn a_body_the_assist_holds_leaning_on_planted_feet_has_fallen() {
+    let sim = Simulator::new(&PhysicsSettings::default());
+    // The root glides 0.7 m forward while the standing pose keeps its feet
+    // under it: friction holds the body's feet, the assist pulls its pelvis
+    // along, and the body leans like a plank, about 38 degrees, with its
+    // joints on average nearer the motion than the fall distance.
+    let gliding = edited(&Motion::standing(75), |i, root, _| {
+        root.z += 0.7 * (i as f32 / 20.0).min(1.0)
+    });
+    let r = roll(&sim, &gliding);
+    assert!(r.fell, "a body leaning on its feet did not count as fallen");
+    let last = r.simulated.len() - 1;
+    let reference = gliding.joints();
+    let simulated = r.simulated.joints();
+    let gap = mean(
+        &(0..22)
+            .map(|j| simulated[last][j].distance(reference[last][j]))
+            .collect::<Vec<f32>>(),
+    );
+    assert!(
+        gap < PhysicsSettings::default().fall_distance,
+        "the joints were {gap} m off: the distance test alone saw this fall"
+    );
+    // Played back, the body is stood again in the motion's pose.
+    assert!(!sim.project(&gliding).unwrap().resets.is_empty());
+}
+
+#[test]
 fn the_projection_lets_a_body_in_the_air_fall_as_the_tracking_assist_does_not() {
     let sim = Simulator::new(&PhysicsSettings::default());
     // Standing 40 cm above the floor: nothing holds the body up there, but
