@@ -157,10 +157,7 @@ fn segment_shape(j: usize) -> ColliderBuilder {
             // two, and a sole reaching 6 cm further scraped, caught and
             // tripped every real walk (Bandai walk: fell at frame 52 of 195;
             // ending here it tracks all 195 at mean R 0.71).
-            let toe = off[j + 3];
-            let heel_z = -0.06;
-            let half = Vec3::new(0.045, 0.5 * -toe.y, 0.5 * (toe.z - heel_z));
-            let center = Vec3::new(0.5 * toe.x, 0.5 * toe.y, heel_z + half.z);
+            let (center, half) = sole_box(j);
             ColliderBuilder::cuboid(half.x, half.y, half.z).translation(center)
         }
         // The toes only carry mass (see `touches_ground`).
@@ -174,6 +171,24 @@ fn segment_shape(j: usize) -> ColliderBuilder {
             ColliderBuilder::ball(0.045).translation(Vec3::new(side * 0.08, 0.0, 0.0))
         }
     }
+}
+
+/// The sole of the foot on ankle joint `ankle`, in the ankle's frame: the
+/// box's centre and half extents.
+fn sole_box(ankle: usize) -> (Vec3, Vec3) {
+    let toe = Skeleton::smpl22().offsets[ankle + 3];
+    let heel_z = -0.06;
+    let half = Vec3::new(0.045, 0.5 * -toe.y, 0.5 * (toe.z - heel_z));
+    let center = Vec3::new(0.5 * toe.x, 0.5 * toe.y, heel_z + half.z);
+    (center, half)
+}
+
+/// The four bottom corners of the sole of the foot on ankle joint `ankle`,
+/// in the ankle's frame: whichever is lowest meets the floor first.
+pub(crate) fn sole_corners(ankle: usize) -> [Vec3; 4] {
+    let (c, h) = sole_box(ankle);
+    [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+        .map(|(sx, sz)| Vec3::new(c.x + sx * h.x, c.y - h.y, c.z + sz * h.z))
 }
 
 /// Whether a segment's collider takes contacts. The toe segments weigh under

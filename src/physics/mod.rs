@@ -49,6 +49,10 @@ pub struct PhysicsSettings {
     /// Gain of the balance feedback on the stance hip targets (the hip
     /// strategy; 0 turns it off and leaves balance to the assist).
     pub balance: f32,
+    /// Height a reference sole that slides over the floor while the other
+    /// foot stands is lifted to, m, measured from the simulated hip (0
+    /// tracks it where it is, and the sole catches the floor it skims).
+    pub swing_clearance: f32,
     /// k in the reward's assist penalty exp(-k * assist / (m g)).
     pub assist_penalty: f32,
     /// The body has fallen when its joints are on average this far from the
@@ -86,6 +90,7 @@ impl Default for PhysicsSettings {
             assist_max_torque: 0.5,
             assist_frequency: 1.0,
             balance: 1.0,
+            swing_clearance: 0.035,
             assist_penalty: 1.0,
             fall_distance: 0.5,
         }

@@ -353,6 +353,7 @@ impl Simulator {
         let mut local = targets.local[i];
         balance::balanced_targets(
             self.settings.balance,
+            self.settings.swing_clearance,
             &balance::Frame {
                 pos: &pos,
                 rot: &rot,
@@ -360,6 +361,10 @@ impl Simulator {
             &balance::Frame {
                 pos: &targets.pos[i],
                 rot: &targets.rot[i],
+            },
+            &balance::Velocities {
+                vel: &targets.vel[i],
+                angvel: &targets.angvel[i],
             },
             &mut local,
         );

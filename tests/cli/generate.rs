@@ -299,3 +299,49 @@ fn the_simulated_export_is_another_file_numpy_reads_with_the_phys_err_reported()
         &[&kinematic, &simulated],
     );
 }
+
+/// Sixty-four segments of mixed actions, runs and sprints among them: every
+/// step is simulated (none kept unsimulated because the body had lost the
+/// motion) and the body ends near the motion's root.
+#[test]
+fn a_sixty_four_segment_prompt_keeps_every_step_simulated() {
+    let home = shared_home();
+    let actions = [
+        "walk forward",
+        "jump",
+        "wave",
+        "squat down",
+        "turn around",
+        "run forward",
+        "kick",
+        "bow",
+        "sprint forward",
+        "clap",
+        "walk backward",
+        "hop",
+        "punch",
+        "jog",
+        "stretch",
+        "raise both arms",
+    ];
+    let prompt = vec![actions.join(", then "); 4].join(", then ");
+    for seed in ["5", "6", "7"] {
+        let r = ok_json(&icmpg(
+            &home,
+            &["generate", &prompt, "--seed", seed, "--json"],
+        ));
+        assert_eq!(r["segments"].as_array().unwrap().len(), 64, "seed {seed}");
+        let unsimulated: Vec<&Value> = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|w| w.as_str().unwrap().contains("unsimulated"))
+            .collect();
+        assert!(unsimulated.is_empty(), "seed {seed}: {unsimulated:?}");
+        let end = r["drift_m"]["end"].as_f64().unwrap();
+        assert!(
+            end <= 0.5,
+            "seed {seed}: the body ended {end} m from the root"
+        );
+    }
+}

@@ -159,13 +159,8 @@ fn every_grounded_real_clip_tracks_without_falling() {
     assert!(falls.is_empty(), "fell while tracking: {falls:?}");
 }
 
-/// Grounded Bandai clips that fall today: the slouched walks (sad,
-/// not-confident, an angry one) and one dash and one run. The goal is none;
-/// this keeps it from getting worse.
-const BANDAI_FALLS_TODAY: usize = 8;
-
 #[test]
-fn grounded_bandai_clips_fall_no_more_than_today() {
+fn every_grounded_bandai_clip_tracks_without_falling() {
     let Some(dir) = crate::common::mocap("bandai1") else {
         return;
     };
@@ -174,10 +169,41 @@ fn grounded_bandai_clips_fall_no_more_than_today() {
     });
     assert!(grounded >= 100, "only {grounded} grounded clips found");
     assert!(
-        falls.len() <= BANDAI_FALLS_TODAY,
-        "{} of {grounded} fell while tracking (at most {BANDAI_FALLS_TODAY}): {falls:?}",
+        falls.is_empty(),
+        "{} of {grounded} fell while tracking: {falls:?}",
         falls.len()
     );
+}
+
+/// The slouched walks shuffle: a landing foot skates on 20 cm with its sole
+/// a few millimetres off the floor. Tracked where it is, the sole catches
+/// and the body falls; lifted clear while the other foot stands, it walks on.
+#[test]
+fn shuffling_walks_track_with_their_sliding_soles_lifted() {
+    let Some(dir) = crate::common::mocap("bandai1") else {
+        return;
+    };
+    let lifted = Simulator::new(&PhysicsSettings::default());
+    let dragged = Simulator::new(&PhysicsSettings {
+        swing_clearance: 0.0,
+        ..PhysicsSettings::default()
+    });
+    for name in ["walk_sad_002.bvh", "walk-right_sad_001.bvh"] {
+        let motion = match read_bvh(&dir.join(name), &BvhReadOptions::default()) {
+            Ok(m) => m.resample(TOOL_FPS).canonicalized(),
+            Err(e) => panic!("{name}: {e}"),
+        };
+        let on = tracks(&lifted, name, &motion);
+        let off = tracks(&dragged, name, &motion);
+        assert!(!on.fell, "{name} fell with its sliding soles lifted");
+        assert!(off.fell, "{name} did not fall with its soles dragged");
+        assert!(
+            on.mean_r > off.mean_r + 0.2,
+            "{name}: mean R {} against {}",
+            on.mean_r,
+            off.mean_r
+        );
+    }
 }
 
 #[test]
