@@ -20,13 +20,15 @@ impl Simulator {
     ///
     /// The body is stepped one frame at a time, each a one-frame rollout
     /// from the state the last one reached, so the assist can let go of the
-    /// pelvis while no part of the body touches anything: nothing holds a
-    /// body up in the air, so a jump flies as the body took off and falls
-    /// at g, where the assist would hold it toward the motion's (higher)
-    /// arc. A one-frame rollout gives the joint motors no velocity
-    /// feed-forward, so they follow the motion softer and a little later
-    /// than a rollout of the whole motion does; with it the knees fold
-    /// faster than a crouching body can fall and pull the feet into a hop.
+    /// pelvis's height while no part of the body touches anything: nothing
+    /// holds a body up in the air, so a jump flies as the body took off and
+    /// falls at g, where the assist would hold it toward the motion's
+    /// (higher) arc; its heading, lean and travel stay held, or a run's
+    /// flight phases pitch the body over. A one-frame rollout gives the
+    /// joint motors no velocity feed-forward, so they follow the motion
+    /// softer and a little later than a rollout of the whole motion does;
+    /// with it the knees fold faster than a crouching body can fall and
+    /// pull the feet into a hop.
     /// Where the body falls it is stood again in the motion's pose of that
     /// frame and goes on, as PhysDiff resets its humanoid.
     pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {

@@ -330,17 +330,22 @@ impl Simulator {
         })
     }
 
-    /// Lets the assist act on the pelvis with its full bounds (`on`) or not
-    /// at all.
-    pub(super) fn hold_assist(&self, state: &mut SimState, on: bool) {
+    /// Lets the assist act on the pelvis with its full bounds while the body
+    /// is `supported`; in the air it lets go of the vertical force only, so
+    /// the body rises and falls at g while its heading, lean and travel are
+    /// still held. Let go of altogether in the air, the body of a run or
+    /// sprint pitched over in its flight phases and fell: 43 times in 13 of
+    /// tests/data/prompts_physics.txt's motions (seed 1), against 6 in 3.
+    pub(super) fn hold_assist(&self, state: &mut SimState, supported: bool) {
         let Some(spring) = state.joints.get_mut(state.handles.assist, false) else {
             return;
         };
         for (axes, (_, _, max)) in [(LINEAR, self.assist.linear), (ANGULAR, self.assist.angular)] {
             for axis in axes {
+                let held = supported || axis != JointAxis::LinY;
                 spring
                     .data
-                    .set_motor_max_force(axis, if on { max } else { 0.0 });
+                    .set_motor_max_force(axis, if held { max } else { 0.0 });
             }
         }
     }
