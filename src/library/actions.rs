@@ -58,6 +58,11 @@ pub struct Action {
     /// chair a sit sits on); none when left out.
     #[serde(default)]
     pub prop: Option<PropKind>,
+    /// Added after the built-in codebook was drawn: its clips give the
+    /// codebook entries of their own instead of redrawing it, so every other
+    /// action decodes as before (see `Codebook::train_growing`).
+    #[serde(default)]
+    pub extends_codebook: bool,
 }
 
 impl Action {

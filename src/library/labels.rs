@@ -249,6 +249,7 @@ fn new_action<'a>(name: &str, label: &str, clips: impl Iterator<Item = &'a Clip>
         end: Default::default(),
         idle: false,
         prop: None,
+        extends_codebook: false,
     }
 }
 

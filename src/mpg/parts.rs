@@ -13,7 +13,7 @@ use crate::motion::{Motion, Pose, Skeleton};
 use crate::physics::{SimState, Simulator};
 use crate::semantic::{SemanticScorer, SemanticSettings};
 use crate::text::{SemAligner, TextError};
-use crate::tokens::cache::{cache_path, load_or_train};
+use crate::tokens::cache::{cache_path, load_or_train, train_for};
 use crate::tokens::foot_lock::grounded_share;
 use crate::tokens::{Codebook, Demonstrations, LabelledClip, Token, TokensError, teaches};
 use glam::{Quat, Vec3};
@@ -98,14 +98,14 @@ impl Parts {
         let active = load_active(&config.library)?;
         let library = &active.library;
         let hash = library.content_hash();
-        let motions = || library.clips.iter().map(|c| c.motion.clone()).collect();
+        let train = || train_for(library, &config.codebook);
         let (codebook, from_cache) = match cache_dir {
             Some(dir) => {
                 let cached = cache_path(dir, &hash, &config.codebook).is_file();
-                let book = load_or_train(dir, &hash, &config.codebook, motions)?;
+                let book = load_or_train(dir, &hash, &config.codebook, train)?;
                 (book, cached)
             }
-            None => (Codebook::train(&motions(), &config.codebook), false),
+            None => (train(), false),
         };
         let foot_lock = config
             .export

@@ -5,12 +5,11 @@
 use super::features::WINDOW_DIM;
 use super::{Codebook, CodebookSettings, TokensError};
 use crate::io::sealed;
-use crate::library::Library;
-use crate::motion::Motion;
+use crate::library::{ActionSet, Clip, Library};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-const MAGIC: &[u8; 8] = b"ICMPGCB\x02";
+const MAGIC: &[u8; 8] = b"ICMPGCB\x03";
 const HEADER: usize = MAGIC.len() + 4 * 3;
 
 /// The codebook of `library` under `settings`, from the user cache dir when
@@ -20,27 +19,48 @@ pub fn load_or_build(
     library: &Library,
     settings: &CodebookSettings,
 ) -> Result<Codebook, TokensError> {
-    let motions = || library.clips.iter().map(|c| c.motion.clone()).collect();
     match crate::io::paths::cache_dir() {
-        Some(dir) => load_or_train(&dir, &library.content_hash(), settings, motions),
-        None => Ok(Codebook::train(&motions(), settings)),
+        Some(dir) => load_or_train(&dir, &library.content_hash(), settings, || {
+            train_for(library, settings)
+        }),
+        None => Ok(train_for(library, settings)),
     }
 }
 
+/// Trains the codebook of `library`: on its clips, the clips of actions
+/// that extend the codebook adding entries of their own after the others'
+/// (`Codebook::train_growing`).
+pub fn train_for(library: &Library, settings: &CodebookSettings) -> Codebook {
+    let actions = ActionSet::builtin();
+    let (added, base): (Vec<&Clip>, Vec<&Clip>) = library.clips.iter().partition(|c| {
+        c.action
+            .as_deref()
+            .and_then(|a| actions.get(a))
+            .is_some_and(|a| a.extends_codebook)
+    });
+    let motions = |clips: Vec<&Clip>| {
+        clips
+            .into_iter()
+            .map(|c| c.motion.clone())
+            .collect::<Vec<_>>()
+    };
+    Codebook::train_growing(&motions(base), &motions(added), settings)
+}
+
 /// The codebook of a library under `settings`, from the cache in `dir` when
-/// it holds one, else trained and stored there. The library is given by its
-/// content hash and its motions (made only when the cache misses).
+/// it holds one, else made by `train` and stored there. The library is given
+/// by its content hash.
 pub fn load_or_train(
     dir: &Path,
     library_hash: &str,
     settings: &CodebookSettings,
-    motions: impl FnOnce() -> Vec<Motion>,
+    train: impl FnOnce() -> Codebook,
 ) -> Result<Codebook, TokensError> {
     let path = cache_path(dir, library_hash, settings);
     if let Some(book) = std::fs::read(&path).ok().and_then(|b| from_bytes(&b)) {
         return Ok(book);
     }
-    let book = Codebook::train(&motions(), settings);
+    let book = train();
     let folder = path.parent().unwrap_or(dir);
     std::fs::create_dir_all(folder).map_err(|source| {
         TokensError::CacheWrite(crate::io::IoError::Write {
@@ -93,6 +113,10 @@ mod tests {
     use super::*;
     use crate::tokens::test_motions::training_set;
 
+    fn trained() -> Codebook {
+        Codebook::train(&training_set(), &settings())
+    }
+
     fn settings() -> CodebookSettings {
         CodebookSettings {
             size: 16,
@@ -103,7 +127,7 @@ mod tests {
     #[test]
     fn second_load_comes_from_the_cache() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let first = load_or_train(dir.path(), "lib-a", &settings(), training_set).expect("build");
+        let first = load_or_train(dir.path(), "lib-a", &settings(), trained).expect("build");
         let path = cache_path(dir.path(), "lib-a", &settings());
         assert!(path.is_file());
         let second = load_or_train(dir.path(), "lib-a", &settings(), || {
@@ -126,7 +150,7 @@ mod tests {
     #[test]
     fn a_corrupt_cache_is_rebuilt() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let good = load_or_train(dir.path(), "lib", &settings(), training_set).expect("build");
+        let good = load_or_train(dir.path(), "lib", &settings(), trained).expect("build");
         let path = cache_path(dir.path(), "lib", &settings());
         let bytes = std::fs::read(&path).expect("cache file");
         for broken in [
@@ -140,8 +164,7 @@ mod tests {
             },
         ] {
             std::fs::write(&path, &broken).expect("write");
-            let rebuilt =
-                load_or_train(dir.path(), "lib", &settings(), training_set).expect("rebuild");
+            let rebuilt = load_or_train(dir.path(), "lib", &settings(), trained).expect("rebuild");
             assert_eq!(rebuilt, good);
             assert_eq!(std::fs::read(&path).expect("rewritten"), bytes);
         }
@@ -152,7 +175,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("temp dir");
         let blocker = dir.path().join("file");
         std::fs::write(&blocker, b"x").expect("write");
-        let err = load_or_train(&blocker, "lib", &settings(), training_set).unwrap_err();
+        let err = load_or_train(&blocker, "lib", &settings(), trained).unwrap_err();
         assert!(err.to_string().contains("file"), "{err}");
     }
 }

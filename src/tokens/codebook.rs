@@ -85,39 +85,52 @@ impl Codebook {
     /// than `settings.size`, every window becomes an entry; with none, the
     /// codebook holds one entry, standing still.
     pub fn train(motions: &[Motion], settings: &CodebookSettings) -> Codebook {
-        let stride = settings.stride.max(1);
-        let starts: Vec<(usize, usize)> = motions
-            .iter()
-            .enumerate()
-            .flat_map(|(m, motion)| {
-                let last_start = motion.len().saturating_sub(FRAMES_PER_TOKEN);
-                let count = if motion.is_empty() {
-                    0
-                } else {
-                    last_start / stride + 1
-                };
-                (0..count).map(move |s| (m, s * stride))
-            })
-            .collect();
-        let relative: Vec<RootRelative> = motions.par_iter().map(RootRelative::new).collect();
-        let mut points = vec![0.0f32; starts.len() * WINDOW_DIM];
-        points
-            .par_chunks_exact_mut(WINDOW_DIM)
-            .zip(starts.par_iter())
-            .for_each(|(out, &(m, s))| write_window(&relative[m].window(s), out));
+        Codebook::train_growing(motions, &[], settings)
+    }
+
+    /// Trains on `base` as `train` does, then gives the windows of `added`
+    /// that those entries reconstruct worse than all but `NOVEL_QUANTILE` of
+    /// the base's own windows entries of their own (as many per window as
+    /// the base has), appended after the base's. Adding motions this way
+    /// keeps every entry the base was trained to, so a new action does not
+    /// re-roll how every other action decodes.
+    pub fn train_growing(
+        base: &[Motion],
+        added: &[Motion],
+        settings: &CodebookSettings,
+    ) -> Codebook {
+        let mut points = windows(base, settings.stride);
         if points.is_empty() {
             let standing = RootRelative::new(&Motion::standing(1));
             points = vec![0.0; WINDOW_DIM];
             write_window(&standing.window(0), &mut points);
         }
-        let size = settings.size.clamp(1, Token::MAX as usize + 1);
-        let centroids = kmeans(
+        let most = Token::MAX as usize + 1;
+        let size = settings.size.clamp(1, most);
+        let mut centroids = kmeans(
             &points,
             WINDOW_DIM,
             size,
             settings.iterations,
             settings.seed,
         );
+        let novel = novel_windows(&points, &centroids, &windows(added, settings.stride));
+        if !novel.is_empty() {
+            let base_windows = points.len() / WINDOW_DIM;
+            let base_entries = centroids.len() / WINDOW_DIM;
+            let wanted = (novel.len() / WINDOW_DIM * base_entries).div_ceil(base_windows);
+            let room = most.saturating_sub(base_entries);
+            let k = wanted.clamp(1, room.max(1));
+            if room > 0 {
+                centroids.extend(kmeans(
+                    &novel,
+                    WINDOW_DIM,
+                    k,
+                    settings.iterations,
+                    settings.seed,
+                ));
+            }
+        }
         Codebook::from_centroids(centroids, settings.blend_frames)
     }
 
@@ -291,6 +304,56 @@ impl Codebook {
         let decoded = self.decode(&self.encode(motion));
         local_mpjpe(motion, &decoded)
     }
+}
+
+/// The share of the base's own windows an added window must reconstruct
+/// worse than to get an entry of its own: the rest play well enough on the
+/// entries there are.
+const NOVEL_QUANTILE: f32 = 0.95;
+
+/// Weighted window vectors of every `stride`-th 8-frame window of the
+/// motions, `count * WINDOW_DIM`.
+fn windows(motions: &[Motion], stride: usize) -> Vec<f32> {
+    let stride = stride.max(1);
+    let starts: Vec<(usize, usize)> = motions
+        .iter()
+        .enumerate()
+        .flat_map(|(m, motion)| {
+            let last_start = motion.len().saturating_sub(FRAMES_PER_TOKEN);
+            let count = if motion.is_empty() {
+                0
+            } else {
+                last_start / stride + 1
+            };
+            (0..count).map(move |s| (m, s * stride))
+        })
+        .collect();
+    let relative: Vec<RootRelative> = motions.par_iter().map(RootRelative::new).collect();
+    let mut points = vec![0.0f32; starts.len() * WINDOW_DIM];
+    points
+        .par_chunks_exact_mut(WINDOW_DIM)
+        .zip(starts.par_iter())
+        .for_each(|(out, &(m, s))| write_window(&relative[m].window(s), out));
+    points
+}
+
+/// The windows of `added` farther from their nearest centroid than
+/// `NOVEL_QUANTILE` of the `base` windows are from theirs.
+fn novel_windows(base: &[f32], centroids: &[f32], added: &[f32]) -> Vec<f32> {
+    if added.is_empty() {
+        return Vec::new();
+    }
+    let distance = |w: &[f32]| nearest(w, centroids, WINDOW_DIM).1;
+    let mut base_distances: Vec<f32> = base.par_chunks_exact(WINDOW_DIM).map(distance).collect();
+    base_distances.sort_by(f32::total_cmp);
+    let at = ((base_distances.len() as f32 * NOVEL_QUANTILE) as usize)
+        .min(base_distances.len().saturating_sub(1));
+    let bound = base_distances.get(at).copied().unwrap_or(0.0);
+    added
+        .par_chunks_exact(WINDOW_DIM)
+        .filter(|w| distance(w) > bound)
+        .flat_map_iter(|w| w.iter().copied())
+        .collect()
 }
 
 /// Mean per-joint position error between two motions over their common
@@ -476,6 +539,34 @@ mod tests {
         assert!(rise <= MAX_JOIN_RISE_SPEED + 0.1, "{rise} m/s");
         let end = m.root[m.len() - 1].y;
         assert!((end - set[11].root[0].y).abs() < 0.01, "stood up: {end}");
+    }
+
+    #[test]
+    fn added_motions_get_entries_of_their_own_and_leave_the_base_as_it_was() {
+        let set = training_set();
+        let (walks, squats) = (&set[..9], &set[9..11]);
+        let settings = small_settings();
+        let base = Codebook::train(walks, &settings);
+        assert_eq!(Codebook::train_growing(walks, &[], &settings), base);
+
+        let grown = Codebook::train_growing(walks, squats, &settings);
+        let dim = WINDOW_DIM * base.size();
+        assert_eq!(grown.centroids()[..dim], base.centroids()[..dim]);
+        assert!(grown.size() > base.size(), "no entry for the squats");
+        // The base motions still encode to the tokens they did.
+        for walk in walks {
+            assert_eq!(grown.encode(walk), base.encode(walk));
+        }
+        for squat in squats {
+            let (before, after) = (
+                base.reconstruction_error(squat),
+                grown.reconstruction_error(squat),
+            );
+            assert!(after < 0.5 * before, "squat error {before} -> {after} m");
+        }
+        // A motion the base already plays well adds next to nothing.
+        let again = Codebook::train_growing(walks, &walks[4..5], &settings);
+        assert!(again.size() <= base.size() + 1, "{} entries", again.size());
     }
 
     #[test]

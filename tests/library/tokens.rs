@@ -4,6 +4,7 @@
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::library::Library;
 use icmpg::motion::{Motion, TOOL_FPS};
+use icmpg::tokens::cache::train_for;
 use icmpg::tokens::{
     Codebook, CodebookSettings, FRAMES_PER_TOKEN, join_and_inner_jumps, local_mpjpe,
 };
@@ -67,14 +68,13 @@ fn assert_smooth_joins(book: &Codebook, motions: &[Motion], what: &str) {
 
 #[test]
 fn the_built_in_library_reconstructs_within_25_mm_with_smooth_joins() {
-    let library = Library::builtin();
+    let mut library = Library::builtin();
     // Decoding starts facing +Z, so compare with clips turned to start that way.
-    let motions: Vec<Motion> = library
-        .clips
-        .iter()
-        .map(|c| c.motion.canonicalized())
-        .collect();
-    let book = Codebook::train(&motions, &CodebookSettings::default());
+    for clip in &mut library.clips {
+        clip.motion = clip.motion.canonicalized();
+    }
+    let motions: Vec<Motion> = library.clips.iter().map(|c| c.motion.clone()).collect();
+    let book = train_for(&library, &CodebookSettings::default());
     let (mean, median, worst) = round_trip_errors(&book, &motions);
     println!(
         "built-in library ({} clips, k = {}): MPJPE mean {mean:.1} mm, median {median:.1} mm, worst {worst:.1} mm",
@@ -120,12 +120,7 @@ fn real_clips_reconstruct_under_their_own_codebook() {
     assert_smooth_joins(&book, &clips, "real clips");
     // The same clips under the built-in library's codebook, which never saw
     // them: how far authored tokens are from real motion.
-    let library: Vec<Motion> = Library::builtin()
-        .clips
-        .iter()
-        .map(|c| c.motion.clone())
-        .collect();
-    let builtin = Codebook::train(&library, &CodebookSettings::default());
+    let builtin = train_for(&Library::builtin(), &CodebookSettings::default());
     let errors: Vec<f32> = clips
         .iter()
         .map(|m| local_mpjpe(m, &builtin.decode(&builtin.encode(m))) * 1000.0)

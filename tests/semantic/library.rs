@@ -22,7 +22,7 @@ fn setup() -> &'static Setup {
         // Trained once per checkout: the target dir keeps the cache.
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("semantic-codebook");
         let codebook = cache::load_or_train(&dir, &library.content_hash(), &settings, || {
-            library.clips.iter().map(|c| c.motion.clone()).collect()
+            cache::train_for(&library, &settings)
         })
         .expect("codebook");
         // S_dem as the tokens part builds it: every labelled clip, encoded.

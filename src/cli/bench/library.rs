@@ -2,7 +2,8 @@
 //! decode throughput over the built-in library.
 
 use icmpg::library::Library;
-use icmpg::tokens::{Codebook, CodebookSettings, FRAMES_PER_TOKEN};
+use icmpg::tokens::cache::train_for;
+use icmpg::tokens::{CodebookSettings, FRAMES_PER_TOKEN};
 use std::time::Instant;
 
 #[derive(Debug, clap::Args)]
@@ -34,7 +35,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut book = None;
     for _ in 0..runs {
         let t = Instant::now();
-        book = Some(Codebook::train(&motions, &settings));
+        book = Some(train_for(&library, &settings));
         builds.push(t.elapsed().as_secs_f64());
     }
     let book = book.ok_or_else(|| anyhow::anyhow!("no build ran"))?;
