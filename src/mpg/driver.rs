@@ -92,6 +92,7 @@ impl Snapshot {
 }
 
 /// A candidate as decoded and rolled, kept until its step is decided.
+#[derive(Clone)]
 struct Rolled {
     tokens: Vec<Token>,
     motion: Motion,
@@ -435,7 +436,10 @@ impl Driver {
 /// the decode state) and roll it from `from`'s simulator state, with the
 /// prop `fit` names (segment, kind) fitted to the candidate and placed in
 /// its world when it needs one. Candidates roll in parallel, each in a world
-/// of its own.
+/// of its own. The generator often proposes the same tokens more than once
+/// (7 of 10 candidates of a stand-up step); decoded from one state they are
+/// one motion with one rollout, so each distinct candidate is rolled once
+/// and its copies share the result.
 fn decode_and_roll(
     parts: &Parts,
     from: &Snapshot,
@@ -443,10 +447,21 @@ fn decode_and_roll(
     gamma: f32,
     fit: Option<(usize, PropKind)>,
 ) -> Vec<(Rolled, Result<RollOutcome, WorkError>)> {
+    let mut distinct: Vec<&Vec<Token>> = Vec::with_capacity(candidates.len());
+    let slots: Vec<usize> = candidates
+        .iter()
+        .map(|tokens| match distinct.iter().position(|d| *d == tokens) {
+            Some(slot) => slot,
+            None => {
+                distinct.push(tokens);
+                distinct.len() - 1
+            }
+        })
+        .collect();
     let friction = parts.simulator.settings().friction;
-    candidates
+    let rolled: Vec<(Rolled, Result<RollOutcome, WorkError>)> = distinct
         .par_iter()
-        .map(|tokens| {
+        .map(|&tokens| {
             let (motion, decode) = parts.codebook.decode_from(&from.decode, tokens);
             let prop = fit.and_then(|(segment, kind)| Some((segment, props::fit(kind, &motion)?)));
             let rollout = match prop {
@@ -482,7 +497,8 @@ fn decode_and_roll(
                 Err(e) => (rolled, Err(e.into())),
             }
         })
-        .collect()
+        .collect();
+    slots.into_iter().map(|slot| rolled[slot].clone()).collect()
 }
 
 /// The snapshot after `at` once the step `r` (decoded from `at`) is kept.

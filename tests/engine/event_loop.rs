@@ -4,7 +4,7 @@
 use crate::collect;
 use icmpg::config::Config;
 use icmpg::mpg::session::{load_in, new_session};
-use icmpg::mpg::{Command, Engine, Event, MpgSettings, Parts, SaveTo, Session};
+use icmpg::mpg::{Candidate, Command, Engine, Event, MpgSettings, Parts, SaveTo, Session};
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
@@ -116,6 +116,43 @@ fn proposals(events: &[Event]) -> Vec<(usize, usize, usize, Vec<icmpg::tokens::T
         .collect();
     all.sort();
     all
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_candidate_proposed_twice_in_a_step_is_one_motion_with_one_score() {
+    let events = collect(&mut Engine::run(
+        parts(),
+        fresh("sit down, wait, then stand up", 1),
+        false,
+        SaveTo::Nowhere,
+    ))
+    .await;
+    // One attempt's candidates come between two selections.
+    let mut attempts: Vec<Vec<Candidate>> = vec![Vec::new()];
+    for e in &events {
+        match e {
+            Event::CandidateScored { candidate, .. } => {
+                attempts.last_mut().unwrap().push(candidate.clone())
+            }
+            Event::StepSelected { .. } => attempts.push(Vec::new()),
+            _ => {}
+        }
+    }
+    let (mut copies, mut told_apart) = (0, 0);
+    for candidates in &attempts {
+        for (i, a) in candidates.iter().enumerate() {
+            for b in &candidates[i + 1..] {
+                if a.tokens == b.tokens {
+                    copies += 1;
+                    assert_eq!((a.r_phy, a.fell), (b.r_phy, b.fell), "{:?}", a.tokens);
+                } else if a.r_phy != b.r_phy {
+                    told_apart += 1;
+                }
+            }
+        }
+    }
+    assert!(copies > 0, "no step proposed the same tokens twice");
+    assert!(told_apart > 0, "every candidate of every step scored alike");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
