@@ -353,7 +353,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     {
         report.warnings.push(format!(
             "the simulated body fell playing the motion back and was stood again in its pose at frame{} {}: the files jump there (the kinematic motion has no such jump)",
-            if report.simulated_falls.len() == 1 { "" } else { "s" },
+            plural(report.simulated_falls.len()),
             list_frames(&report.simulated_falls)
         ));
     }
@@ -363,6 +363,11 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         print_human(&report, &args.out);
     }
     Ok(())
+}
+
+/// The ending of a counted noun: "1 frame", "2 frames".
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
 
 /// Frame numbers for a message: "12, 40 and 77".
@@ -420,7 +425,7 @@ fn print_human(report: &Report, outs: &[PathBuf]) {
         (Some(m), n) => format!(
             " ({:.1} mm simulated, where the body fell {n} time{})",
             m.total,
-            if n == 1 { "" } else { "s" }
+            plural(n)
         ),
     };
     println!(

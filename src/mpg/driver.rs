@@ -498,7 +498,23 @@ fn decode_and_roll(
             }
         })
         .collect();
-    slots.into_iter().map(|slot| rolled[slot].clone()).collect()
+    // Each result moves into the last slot that shows it; earlier copies clone it.
+    let mut last_use = vec![0; rolled.len()];
+    for (i, &slot) in slots.iter().enumerate() {
+        last_use[slot] = i;
+    }
+    let mut rolled: Vec<Option<_>> = rolled.into_iter().map(Some).collect();
+    slots
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &slot)| {
+            if last_use[slot] == i {
+                rolled[slot].take()
+            } else {
+                rolled[slot].clone()
+            }
+        })
+        .collect()
 }
 
 /// The snapshot after `at` once the step `r` (decoded from `at`) is kept.

@@ -141,14 +141,19 @@ fn lift_sliding_feet(
         // the floor at speed and tumbled the body), the sole is that much lower.
         let height = height + sim.pos[hip].y - reference.pos[hip].y;
         let (other_height, other_speed) = soles[1 - k];
-        let sliding = ((speed - PLANTED) / (SLIDING - PLANTED)).clamp(0.0, 1.0);
-        let other_planted = (1.0 - (other_speed - PLANTED) / (SLIDING - PLANTED)).clamp(0.0, 1.0)
+        let other_planted = (1.0 - sliding_share(other_speed))
             * (1.0 - (other_height - STANCE_HEIGHT) / STANCE_FADE).clamp(0.0, 1.0);
-        let lift = (clearance - height).max(0.0) * sliding * other_planted;
+        let lift = (clearance - height).max(0.0) * sliding_share(speed) * other_planted;
         if lift > 0.0 {
             lift_foot(reference, hip, hip + 3, ankle, lift, targets);
         }
     }
+}
+
+/// How far a sole moving over the floor at `speed` is from planted (0) to
+/// sliding (1).
+fn sliding_share(speed: f32) -> f32 {
+    ((speed - PLANTED) / (SLIDING - PLANTED)).clamp(0.0, 1.0)
 }
 
 /// The height of the lowest point of the reference sole on `ankle` and how
@@ -269,16 +274,25 @@ mod tests {
         pose[joint::R_HIP] = Quat::from_rotation_x(0.2);
         pose[joint::R_ANKLE] = Quat::from_rotation_x(-0.2);
         let (pos, rot) = frame(Vec3::ZERO, &pose);
+        let reference = Frame {
+            pos: &pos,
+            rot: &rot,
+        };
         let lowest = LEGS
-            .map(|(_, a)| {
-                sole_corners(a)
-                    .map(|c| pos[a].y + (rot[a] * c).y)
-                    .into_iter()
-                    .fold(f32::INFINITY, f32::min)
-            })
+            .map(|(_, ankle)| sole(&reference, &still(), ankle).0)
             .into_iter()
             .fold(f32::INFINITY, f32::min);
         (Vec3::new(0.0, -lowest, 0.0), pose)
+    }
+
+    /// The height of the left sole of `targets` posed at `root`.
+    fn left_sole(root: Vec3, targets: &Pose) -> f32 {
+        let (pos, rot) = frame(root, targets);
+        let posed = Frame {
+            pos: &pos,
+            rot: &rot,
+        };
+        sole(&posed, &still(), joint::L_ANKLE).0
     }
 
     #[test]
@@ -308,14 +322,7 @@ mod tests {
         let mut targets = pose;
         balanced_targets(0.0, clearance, &sim, &reference, &sliding, &mut targets);
         let (lifted, lifted_rot) = frame(root, &targets);
-        let (left_after, _) = sole(
-            &Frame {
-                pos: &lifted,
-                rot: &lifted_rot,
-            },
-            &sliding,
-            joint::L_ANKLE,
-        );
+        let left_after = left_sole(root, &targets);
         assert!(
             (left_after - clearance).abs() < 0.002,
             "the sliding sole rose to {left_after} m"
@@ -353,15 +360,7 @@ mod tests {
         };
         let mut higher = pose;
         balanced_targets(0.0, clearance, &sagging, &reference, &sliding, &mut higher);
-        let (raised, raised_rot) = frame(root, &higher);
-        let (left_raised, _) = sole(
-            &Frame {
-                pos: &raised,
-                rot: &raised_rot,
-            },
-            &sliding,
-            joint::L_ANKLE,
-        );
+        let left_raised = left_sole(root, &higher);
         assert!(
             (left_raised - clearance - 0.01).abs() < 0.002,
             "the sliding sole rose to {left_raised} m"

@@ -27,6 +27,17 @@ fn fresh(prompt: &str, seed: u64) -> Session {
     new_session(prompt, settings, parts().backends())
 }
 
+/// Every event of a run of `prompt` at `seed` from a fresh session, saved nowhere.
+async fn events_of(prompt: &str, seed: u64) -> Vec<Event> {
+    collect(&mut Engine::run(
+        parts(),
+        fresh(prompt, seed),
+        false,
+        SaveTo::Nowhere,
+    ))
+    .await
+}
+
 fn finished(events: &[Event]) -> &Session {
     match events.last() {
         Some(Event::Finished { session, .. }) => session,
@@ -70,27 +81,9 @@ async fn a_prompt_runs_to_its_planned_length_and_is_saved() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_same_seed_gives_the_same_motion_and_another_seed_another() {
-    let a = collect(&mut Engine::run(
-        parts(),
-        fresh("walk forward, then jump", 5),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
-    let b = collect(&mut Engine::run(
-        parts(),
-        fresh("walk forward, then jump", 5),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
-    let c = collect(&mut Engine::run(
-        parts(),
-        fresh("walk forward, then jump", 6),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
+    let a = events_of("walk forward, then jump", 5).await;
+    let b = events_of("walk forward, then jump", 5).await;
+    let c = events_of("walk forward, then jump", 6).await;
     assert_eq!(finished(&a).tokens(), finished(&b).tokens());
     assert_eq!(proposals(&a), proposals(&b));
     // The seed reaches the generator: another seed proposes other candidates.
@@ -120,13 +113,7 @@ fn proposals(events: &[Event]) -> Vec<(usize, usize, usize, Vec<icmpg::tokens::T
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_candidate_proposed_twice_in_a_step_is_one_motion_with_one_score() {
-    let events = collect(&mut Engine::run(
-        parts(),
-        fresh("sit down, wait, then stand up", 1),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
+    let events = events_of("sit down, wait, then stand up", 1).await;
     // One attempt's candidates come between two selections.
     let mut attempts: Vec<Vec<Candidate>> = vec![Vec::new()];
     for e in &events {
@@ -158,13 +145,7 @@ async fn a_candidate_proposed_twice_in_a_step_is_one_motion_with_one_score() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cancel_stops_cleanly_and_resume_continues_to_the_same_motion() {
     let prompt = "walk forward, then squat, then wave";
-    let whole = collect(&mut Engine::run(
-        parts(),
-        fresh(prompt, 9),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
+    let whole = events_of(prompt, 9).await;
     let whole = finished(&whole).tokens();
 
     let dir = tempfile::tempdir().unwrap();
@@ -253,13 +234,7 @@ async fn reject_and_edit_regenerate_from_the_segment() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_empty_prompt_fails_with_a_message() {
-    let events = collect(&mut Engine::run(
-        parts(),
-        fresh("   ", 0),
-        false,
-        SaveTo::Nowhere,
-    ))
-    .await;
+    let events = events_of("   ", 0).await;
     assert!(matches!(events.last(), Some(Event::Failed(m)) if m.contains("empty")));
 }
 

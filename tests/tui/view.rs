@@ -165,3 +165,45 @@ fn rewards_and_the_candidate_are_coloured() {
         "rewards are coloured by value"
     );
 }
+
+#[test]
+fn a_candidate_proposed_again_says_which_it_repeats_and_shares_its_scores() {
+    use icmpg::mpg::Event;
+    let mut state = planned_state();
+    let mut actions = vec![Action::Engine(Event::StepStarted {
+        segment: 0,
+        step: 0,
+    })];
+    // Candidate 7 is candidate 2 proposed again: it was left out of the top-K.
+    let mut again = candidate(1);
+    again.in_top_k = false;
+    again.r_sem = 0.0;
+    again.r_total = again.r_phy;
+    for i in 0..8 {
+        let c = if i == 7 { again.clone() } else { candidate(i) };
+        actions.push(Action::Engine(Event::CandidateScored {
+            segment: 0,
+            step: 0,
+            index: i,
+            candidate: c,
+        }));
+    }
+    feed(&mut state, actions);
+    let screen = render(&state, 160, 48);
+    let row = |n: usize| {
+        screen
+            .lines()
+            .find(|l| l.contains(&format!(" {n} mt")))
+            .unwrap_or_else(|| panic!("no row {n} in\n{screen}"))
+            .to_string()
+    };
+    let (first, copy) = (row(2), row(8));
+    assert!(copy.contains("same as #2"), "{copy}");
+    assert!(!first.contains("same as"), "{first}");
+    // The copy shows the R_sem and R_total its first showing was scored with.
+    let r_sem = format!("{:>5.2}", candidate(1).r_sem);
+    let r_total = format!("{:>5.2}", candidate(1).r_total);
+    assert!(copy.contains(&format!("{r_sem} {r_total}")), "{copy}");
+    // A candidate of its own that missed the top-K has none.
+    assert!(row(7).contains("–"), "{}", row(7));
+}

@@ -94,6 +94,17 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
             ])
             .style(row_style);
         };
+        // A candidate proposed again in the step is the same motion: it
+        // shares its first showing's rollout and, when that one was scored
+        // against the words, its R_sem.
+        let first_showing = step.candidates[..i.min(step.candidates.len())]
+            .iter()
+            .position(|o| o.as_ref().is_some_and(|o| o.tokens == c.tokens))
+            .filter(|_| !from_earlier);
+        let scored_words = first_showing
+            .and_then(|j| step.candidates[j].as_ref())
+            .filter(|o| o.in_top_k && !c.in_top_k)
+            .unwrap_or(c);
         let tokens: Vec<String> = c.tokens.iter().map(|t| format!("mt{t}")).collect();
         let reward =
             |v: f32| Cell::from(format!("{v:>5.2}")).style(Style::new().fg(ctx.theme.reward(v)));
@@ -117,6 +128,12 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
         if c.in_top_k {
             mark.push(Span::styled("top-K", Style::new().fg(ctx.theme.accent)));
         }
+        if let Some(j) = first_showing {
+            mark.push(Span::styled(
+                format!("same as #{} ", j + 1),
+                Style::new().fg(ctx.theme.dim),
+            ));
+        }
         if let Some(why) = &c.rejected {
             mark.push(Span::styled(
                 format!("✗ {why}"),
@@ -129,17 +146,18 @@ pub fn draw(ctx: &ViewContext, frame: &mut Frame, area: Rect) {
             reward(c.r_phy),
             // Only the top-K by R_phy are scored against the words: the
             // others have no R_sem, so no R_total to compare either.
-            if c.in_top_k {
-                reward(c.r_sem)
+            if scored_words.in_top_k {
+                reward(scored_words.r_sem)
             } else {
                 not_scored()
             },
             // R_total is R_phy + beta R_sem, up to 1 + beta.
-            if c.in_top_k {
-                Cell::from(format!("{:>5.2}", c.r_total)).style(
+            if scored_words.in_top_k {
+                let r_total = scored_words.r_total;
+                Cell::from(format!("{r_total:>5.2}")).style(
                     Style::new().fg(ctx
                         .theme
-                        .reward(c.r_total / (1.0 + state.settings.beta.max(0.0)))),
+                        .reward(r_total / (1.0 + state.settings.beta.max(0.0)))),
                 )
             } else {
                 not_scored()
