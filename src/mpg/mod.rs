@@ -3,10 +3,11 @@
 //!
 //! A step proposes `candidates` continuations of `horizon` tokens, rolls each
 //! in the simulator from the state the body is really in after the accepted
-//! prefix, keeps the `top_k` by R_phy, and appends the one with the highest
-//! R_phy + beta R_sem. A choice with R_sem below `epsilon` re-triggers the
-//! step, at most `max_retriggers` times; then the best seen is kept and the
-//! segment is flagged.
+//! prefix, keeps the `top_k` by R_phy (of the ones whose body stayed up, when
+//! any did), and appends the one with the highest R_phy + beta R_sem. A
+//! choice with R_sem below `epsilon`, or one that fell, re-triggers the step,
+//! at most `max_retriggers` times; then the best seen is kept (an upright one
+//! before any that fell) and the segment is flagged.
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

@@ -1,7 +1,9 @@
 //! The selection rule of a step, as the paper states it: keep the `K`
 //! candidates with the highest R_phy among those the simulator accepted,
 //! choose the one of them with the highest R_phy + beta R_sem, and ask for
-//! another attempt when the choice's R_sem is below epsilon.
+//! another attempt when the choice's R_sem is below epsilon. One addition:
+//! a candidate whose body fell is kept only when every one fell (and then
+//! the machine asks for another attempt too).
 //!
 //! R_sem is only computed for the kept `K` (it is the costly score), so the
 //! machine asks `top_k` which to score, then `select` over the scored
@@ -37,10 +39,16 @@ pub enum Selection {
 /// Indices of the at most `k` candidates the simulator accepted, highest
 /// R_phy first (ties keep the proposal order). A candidate with the same
 /// tokens as one already kept is the same motion with the same R_phy, so it
-/// does not take a slot: the slots go to motions that differ.
+/// does not take a slot: the slots go to motions that differ. Where any
+/// candidate's body stayed up, the ones that fell are left out: R_phy
+/// discounts later tokens, so a rollout falling at its last token could
+/// otherwise outrank one that stands, and a fall is what the person
+/// watching can least use.
 pub fn top_k(candidates: &[Candidate], k: usize) -> Vec<usize> {
+    let accepted = |i: &usize| candidates[*i].rejected.is_none();
+    let any_upright = (0..candidates.len()).any(|i| accepted(&i) && !candidates[i].fell);
     let mut eligible: Vec<usize> = (0..candidates.len())
-        .filter(|&i| candidates[i].rejected.is_none())
+        .filter(|i| accepted(i) && !(any_upright && candidates[*i].fell))
         .collect();
     eligible.sort_by(|&a, &b| candidates[b].r_phy.total_cmp(&candidates[a].r_phy));
     let k = k.max(1);
@@ -235,6 +243,30 @@ mod tests {
             select(&RULE, &cands),
             Selection::Chosen { index: 2, .. }
         ));
+    }
+
+    #[test]
+    fn a_candidate_that_fell_is_kept_only_when_every_one_fell() {
+        let fell = |tokens, r_phy, r_sem| Candidate {
+            fell: true,
+            ..cand(tokens, Some(r_phy), r_sem)
+        };
+        // The best R_phy and R_sem fell at its last token: the upright ones are kept.
+        let cands = vec![
+            fell(vec![1], 0.9, 0.9),
+            cand(vec![2], Some(0.6), 0.5),
+            cand(vec![3], Some(0.5), 0.5),
+        ];
+        assert_eq!(top_k(&cands, 2), vec![1, 2]);
+        assert!(matches!(
+            select(&RULE, &cands),
+            Selection::Chosen { index: 1, .. }
+        ));
+        // Fewer upright than K: the slot stays empty rather than take a fall.
+        assert_eq!(top_k(&cands[..2], 2), vec![1]);
+        // Every one fell: the rule still chooses, by R_phy and R_sem.
+        let all_fell = vec![fell(vec![1], 0.4, 0.5), fell(vec![2], 0.6, 0.5)];
+        assert_eq!(top_k(&all_fell, 2), vec![1, 0]);
     }
 
     #[test]

@@ -347,14 +347,15 @@ impl Machine {
             fell: work.fell[index],
             prop: work.props[index],
         };
-        if work
-            .best
-            .as_ref()
-            .is_none_or(|b| choice.candidate.r_total > b.candidate.r_total)
-        {
+        // Across attempts an upright choice beats one that fell, then R_total decides.
+        if work.best.as_ref().is_none_or(|b| {
+            (!choice.fell, choice.candidate.r_total) > (!b.fell, b.candidate.r_total)
+        }) {
             work.best = Some(choice.clone());
         }
-        if below_epsilon {
+        if choice.fell {
+            self.retrigger_or_fail("every candidate's body fell".into(), out);
+        } else if below_epsilon {
             let reason = format!(
                 "R_sem {:.3} is below epsilon {:.3}",
                 choice.candidate.r_sem, self.session.settings.epsilon

@@ -318,6 +318,49 @@ fn open_loop_takes_one_candidate_and_never_retriggers() {
 }
 
 #[test]
+fn a_step_where_every_body_fell_tries_again_and_keeps_an_upright_attempt() {
+    // The first attempt's bodies all fall; the second's stand.
+    let (mut m, mut w) = kick_with_epsilon_0_4();
+    let rolled = std::cell::Cell::new(0usize);
+    w.roll = Box::new(move |_| {
+        let attempt = rolled.get() / 10;
+        rolled.set(rolled.get() + 1);
+        Ok(RollOutcome {
+            r_phy: 0.9,
+            fell: attempt == 0,
+            prop: None,
+        })
+    });
+    w.run(&mut m, Input::Start);
+    assert_eq!(w.count(|e| matches!(e, Event::Retriggered { .. })), 1);
+    let s = &m.session().segments[0];
+    assert!(!s.steps[0].fell && !s.flagged);
+
+    // Every attempt is below epsilon and only the third stands: once the
+    // re-triggers are spent the upright attempt is kept, though the ones
+    // that fell score higher.
+    let (mut m, mut w) = kick_with_epsilon_0_4();
+    let rolled = std::cell::Cell::new(0usize);
+    w.roll = Box::new(move |_| {
+        let upright = rolled.get() / 10 == 2;
+        rolled.set(rolled.get() + 1);
+        Ok(RollOutcome {
+            r_phy: if upright { 0.3 } else { 0.9 },
+            fell: !upright,
+            prop: None,
+        })
+    });
+    w.sem = Box::new(|_| 0.1);
+    w.run(&mut m, Input::Start);
+    assert_eq!(w.count(|e| matches!(e, Event::Retriggered { .. })), 3);
+    let s = &m.session().segments[0];
+    assert!(s.flagged);
+    assert!(!s.steps[0].fell, "kept a fall over an upright attempt");
+    assert!((s.steps[0].r_phy - 0.3).abs() < 1e-6);
+    assert_eq!(w.chain, s.tokens());
+}
+
+#[test]
 fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
     let mut m = Machine::new(session("run", MpgSettings::default()));
     let mut w = World::new(vec![seg("he runs", 32)]);
@@ -333,10 +376,11 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
         }
     });
     w.run(&mut m, Input::Start);
+    // 8 and 9 were rejected and 7 fell: the best upright one is kept.
     let s = &m.session().segments[0];
-    assert_eq!(s.tokens(), vec![7; 4]);
-    assert!(s.steps[0].fell);
-    assert!(!m.session().summary().success);
+    assert_eq!(s.tokens(), vec![6; 4]);
+    assert!(!s.steps[0].fell);
+    assert!(m.session().summary().success);
 
     let mut m = Machine::new(session("run", MpgSettings::default()));
     let mut w = World::new(vec![seg("he runs", 32)]);
