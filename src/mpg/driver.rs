@@ -95,6 +95,7 @@ impl Snapshot {
 }
 
 /// A candidate as decoded and rolled, kept until its step is decided.
+#[derive(Clone)]
 struct Rolled {
     tokens: Vec<Token>,
     motion: Motion,
@@ -438,7 +439,10 @@ impl Driver {
 /// the decode state) and roll it from `from`'s simulator state, with the
 /// prop `fit` names (segment, kind) fitted to the candidate and placed in
 /// its world when it needs one. Candidates roll in parallel, each in a world
-/// of its own.
+/// of its own. The generator often proposes the same tokens more than once
+/// (7 of 10 candidates of a stand-up step); decoded from one state they are
+/// one motion with one rollout, so each distinct candidate is rolled once
+/// and its copies share the result.
 fn decode_and_roll(
     parts: &Parts,
     from: &Snapshot,
@@ -446,10 +450,21 @@ fn decode_and_roll(
     gamma: f32,
     fit: Option<(usize, PropKind)>,
 ) -> Vec<(Rolled, Result<RollOutcome, WorkError>)> {
+    let mut distinct: Vec<&Vec<Token>> = Vec::with_capacity(candidates.len());
+    let slots: Vec<usize> = candidates
+        .iter()
+        .map(|tokens| match distinct.iter().position(|d| *d == tokens) {
+            Some(slot) => slot,
+            None => {
+                distinct.push(tokens);
+                distinct.len() - 1
+            }
+        })
+        .collect();
     let friction = parts.simulator.settings().friction;
-    candidates
+    let rolled: Vec<(Rolled, Result<RollOutcome, WorkError>)> = distinct
         .par_iter()
-        .map(|tokens| {
+        .map(|&tokens| {
             let (motion, decode) = parts.codebook.decode_from(&from.decode, tokens);
             let prop = fit.and_then(|(segment, kind)| Some((segment, props::fit(kind, &motion)?)));
             let rollout = match prop {
@@ -483,6 +498,23 @@ fn decode_and_roll(
                     (rolled, Ok(outcome))
                 }
                 Err(e) => (rolled, Err(e.into())),
+            }
+        })
+        .collect();
+    // Each result moves into the last slot that shows it; earlier copies clone it.
+    let mut last_use = vec![0; rolled.len()];
+    for (i, &slot) in slots.iter().enumerate() {
+        last_use[slot] = i;
+    }
+    let mut rolled: Vec<Option<_>> = rolled.into_iter().map(Some).collect();
+    slots
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &slot)| {
+            if last_use[slot] == i {
+                rolled[slot].take()
+            } else {
+                rolled[slot].clone()
             }
         })
         .collect()
