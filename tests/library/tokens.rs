@@ -2,7 +2,7 @@
 //! reconstruction error (MPJPE, printed) and smooth token joins.
 
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
-use icmpg::library::Library;
+use icmpg::library::{ActionSet, Library};
 use icmpg::motion::{Motion, TOOL_FPS};
 use icmpg::tokens::cache::train_for;
 use icmpg::tokens::{
@@ -85,6 +85,56 @@ fn the_built_in_library_reconstructs_within_25_mm_with_smooth_joins() {
     // paper's 512 entries: 22.3 mm, where 46 actions measured 17.4 mm.
     assert!(mean <= 25.0, "library MPJPE {mean:.1} mm");
     assert_smooth_joins(&book, &motions, "built-in library");
+}
+
+#[test]
+fn actions_added_to_the_built_in_library_leave_the_other_clips_tokens_as_they_were() {
+    let library = Library::builtin();
+    let actions = ActionSet::builtin();
+    let extends = |c: &&icmpg::library::Clip| {
+        c.action
+            .as_deref()
+            .and_then(|a| actions.get(a))
+            .is_some_and(|a| a.extends_codebook)
+    };
+    let (added, base): (Vec<_>, Vec<_>) = library.clips.iter().partition(extends);
+    assert!(!added.is_empty(), "no built-in action extends the codebook");
+    let settings = CodebookSettings::default();
+    let base_motions: Vec<Motion> = base.iter().map(|c| c.motion.clone()).collect();
+    let drawn = Codebook::train(&base_motions, &settings);
+    let grown = train_for(&library, &settings);
+    assert!(
+        grown.size() > drawn.size(),
+        "the added clips got no entries"
+    );
+    let changed: Vec<&str> = base
+        .iter()
+        .filter(|c| grown.encode(&c.motion) != drawn.encode(&c.motion))
+        .map(|c| c.name.as_str())
+        .collect();
+    assert!(
+        changed.is_empty(),
+        "these clips now encode differently: {changed:?}"
+    );
+    // The added clips play better on entries of their own.
+    let mean_mpjpe = |book: &Codebook| {
+        let total: f32 = added
+            .iter()
+            .map(|c| {
+                let m = c.motion.canonicalized();
+                local_mpjpe(&m, &book.decode(&book.encode(&m))) * 1000.0
+            })
+            .sum();
+        total / added.len() as f32
+    };
+    let (before, after) = (mean_mpjpe(&drawn), mean_mpjpe(&grown));
+    println!(
+        "{} added clips, {} -> {} entries: MPJPE {before:.1} -> {after:.1} mm",
+        added.len(),
+        drawn.size(),
+        grown.size()
+    );
+    assert!(after < before, "MPJPE {before:.1} -> {after:.1} mm");
 }
 
 fn real_clips() -> Option<Vec<Motion>> {
