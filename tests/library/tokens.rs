@@ -2,8 +2,9 @@
 //! reconstruction error (MPJPE, printed) and smooth token joins.
 
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
-use icmpg::library::Library;
+use icmpg::library::{ActionSet, Library};
 use icmpg::motion::{Motion, TOOL_FPS};
+use icmpg::tokens::cache::train_for;
 use icmpg::tokens::{
     Codebook, CodebookSettings, FRAMES_PER_TOKEN, join_and_inner_jumps, local_mpjpe,
 };
@@ -67,14 +68,13 @@ fn assert_smooth_joins(book: &Codebook, motions: &[Motion], what: &str) {
 
 #[test]
 fn the_built_in_library_reconstructs_within_25_mm_with_smooth_joins() {
-    let library = Library::builtin();
+    let mut library = Library::builtin();
     // Decoding starts facing +Z, so compare with clips turned to start that way.
-    let motions: Vec<Motion> = library
-        .clips
-        .iter()
-        .map(|c| c.motion.canonicalized())
-        .collect();
-    let book = Codebook::train(&motions, &CodebookSettings::default());
+    for clip in &mut library.clips {
+        clip.motion = clip.motion.canonicalized();
+    }
+    let motions: Vec<Motion> = library.clips.iter().map(|c| c.motion.clone()).collect();
+    let book = train_for(&library, &CodebookSettings::default());
     let (mean, median, worst) = round_trip_errors(&book, &motions);
     println!(
         "built-in library ({} clips, k = {}): MPJPE mean {mean:.1} mm, median {median:.1} mm, worst {worst:.1} mm",
@@ -85,6 +85,56 @@ fn the_built_in_library_reconstructs_within_25_mm_with_smooth_joins() {
     // paper's 512 entries: 22.3 mm, where 46 actions measured 17.4 mm.
     assert!(mean <= 25.0, "library MPJPE {mean:.1} mm");
     assert_smooth_joins(&book, &motions, "built-in library");
+}
+
+#[test]
+fn actions_added_to_the_built_in_library_leave_the_other_clips_tokens_as_they_were() {
+    let library = Library::builtin();
+    let actions = ActionSet::builtin();
+    let extends = |c: &&icmpg::library::Clip| {
+        c.action
+            .as_deref()
+            .and_then(|a| actions.get(a))
+            .is_some_and(|a| a.extends_codebook)
+    };
+    let (added, base): (Vec<_>, Vec<_>) = library.clips.iter().partition(extends);
+    assert!(!added.is_empty(), "no built-in action extends the codebook");
+    let settings = CodebookSettings::default();
+    let base_motions: Vec<Motion> = base.iter().map(|c| c.motion.clone()).collect();
+    let drawn = Codebook::train(&base_motions, &settings);
+    let grown = train_for(&library, &settings);
+    assert!(
+        grown.size() > drawn.size(),
+        "the added clips got no entries"
+    );
+    let changed: Vec<&str> = base
+        .iter()
+        .filter(|c| grown.encode(&c.motion) != drawn.encode(&c.motion))
+        .map(|c| c.name.as_str())
+        .collect();
+    assert!(
+        changed.is_empty(),
+        "these clips now encode differently: {changed:?}"
+    );
+    // The added clips play better on entries of their own.
+    let mean_mpjpe = |book: &Codebook| {
+        let total: f32 = added
+            .iter()
+            .map(|c| {
+                let m = c.motion.canonicalized();
+                local_mpjpe(&m, &book.decode(&book.encode(&m))) * 1000.0
+            })
+            .sum();
+        total / added.len() as f32
+    };
+    let (before, after) = (mean_mpjpe(&drawn), mean_mpjpe(&grown));
+    println!(
+        "{} added clips, {} -> {} entries: MPJPE {before:.1} -> {after:.1} mm",
+        added.len(),
+        drawn.size(),
+        grown.size()
+    );
+    assert!(after < before, "MPJPE {before:.1} -> {after:.1} mm");
 }
 
 fn real_clips() -> Option<Vec<Motion>> {
@@ -120,12 +170,7 @@ fn real_clips_reconstruct_under_their_own_codebook() {
     assert_smooth_joins(&book, &clips, "real clips");
     // The same clips under the built-in library's codebook, which never saw
     // them: how far authored tokens are from real motion.
-    let library: Vec<Motion> = Library::builtin()
-        .clips
-        .iter()
-        .map(|c| c.motion.clone())
-        .collect();
-    let builtin = Codebook::train(&library, &CodebookSettings::default());
+    let builtin = train_for(&Library::builtin(), &CodebookSettings::default());
     let errors: Vec<f32> = clips
         .iter()
         .map(|m| local_mpjpe(m, &builtin.decode(&builtin.encode(m))) * 1000.0)
