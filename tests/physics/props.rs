@@ -93,6 +93,40 @@ fn chained(actions: &[&str]) -> Motion {
     out.expect("at least one action")
 }
 
+/// What a prop takes off the body over `window` of a motion: the mean
+/// assist and the largest pelvis drop below the motion, rolled without and
+/// with the prop.
+struct Carried {
+    with: Rollout,
+    fell_without: bool,
+    assist: (f32, f32),
+    drop: (f32, f32),
+}
+
+fn carried(m: &Motion, prop: &icmpg::llm::Prop, window: std::ops::Range<usize>) -> Carried {
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let without = roll(&sim, m, None);
+    let with = roll(&sim, m, Some(prop));
+    let assist = |r: &Rollout| mean(&r.assist[window.clone()]);
+    let drop = |r: &Rollout| {
+        window
+            .clone()
+            .map(|i| m.root[i].y - r.simulated.root[i].y)
+            .fold(0.0f32, f32::max)
+    };
+    let c = Carried {
+        assist: (assist(&without), assist(&with)),
+        drop: (drop(&without), drop(&with)),
+        fell_without: without.fell,
+        with,
+    };
+    eprintln!(
+        "{:?}: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with it); fell without: {}",
+        prop.kind, c.assist.0, c.assist.1, c.drop.0, c.drop.1, c.fell_without
+    );
+    c
+}
+
 #[test]
 fn a_chair_carries_the_body_sitting_on_it_waiting_and_standing_up() {
     let m = chained(&["sit_chair", "sit_chair_idle", "rise_from_chair"]);
@@ -102,49 +136,30 @@ fn a_chair_carries_the_body_sitting_on_it_waiting_and_standing_up() {
         "a chair's seat, not the floor: {} m",
         seat.size[1]
     );
-    let sim = Simulator::new(&PhysicsSettings::default());
-    let without = roll(&sim, &m, None);
-    let with = roll(&sim, &m, Some(&seat));
-    assert!(!with.fell, "the body fell sitting on the chair");
-    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
     // The idle: after sitting down, before rising.
     let sit = generate("sit_chair", &ActionParams::default())
         .unwrap()
         .len();
-    let idle = sit..sit
-        + generate("sit_chair_idle", &ActionParams::default())
-            .unwrap()
-            .len();
-    let assist = |r: &Rollout| mean(&r.assist[idle.clone()]);
-    let drop = |r: &Rollout| {
-        idle.clone()
-            .map(|i| m.root[i].y - r.simulated.root[i].y)
-            .fold(0.0f32, f32::max)
-    };
-    eprintln!(
-        "seated: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the chair); fell without: {}",
-        assist(&without),
-        assist(&with),
-        drop(&without),
-        drop(&with),
-        without.fell
-    );
+    let idle = generate("sit_chair_idle", &ActionParams::default())
+        .unwrap()
+        .len();
+    let c = carried(&m, &seat, sit..sit + idle);
+    assert!(!c.with.fell, "the body fell sitting on the chair");
+    assert_eq!(c.with.rewards.len(), m.len(), "every frame simulated");
     // Measured: assist 0.314 -> 0.242 m g, pelvis drop 0.024 -> 0.000 m; the
     // assist keeps working on the trunk's balance, the seat on the weight.
     assert!(
-        without.fell || drop(&with) < 0.5 * drop(&without),
-        "the seat holds the pelvis up: {} with, {} without",
-        drop(&with),
-        drop(&without)
+        c.fell_without || c.drop.1 < 0.5 * c.drop.0,
+        "the seat holds the pelvis up: {:?} without and with",
+        c.drop
     );
     assert!(
-        without.fell || assist(&with) < 0.85 * assist(&without),
-        "the seat takes work off the assist: {} with, {} without",
-        assist(&with),
-        assist(&without)
+        c.fell_without || c.assist.1 < 0.85 * c.assist.0,
+        "the seat takes work off the assist: {:?} without and with",
+        c.assist
     );
     // Standing up leaves the seat behind: the body ends upright.
-    let end = with.simulated.root.last().unwrap().y;
+    let end = c.with.simulated.root.last().unwrap().y;
     assert!(end > 0.85, "the body stood up: pelvis at {end}");
 }
 
@@ -157,39 +172,16 @@ fn a_box_fitted_to_a_step_up_carries_the_feet_standing_on_it() {
         "the box is {} m high",
         step.size[1]
     );
-    let sim = Simulator::new(&PhysicsSettings::default());
-    let without = roll(&sim, &m, None);
-    let with = roll(&sim, &m, Some(&step));
-    assert!(!with.fell, "the body fell off the box");
-    assert_eq!(with.rewards.len(), m.len(), "every frame simulated");
     // Both feet on the box: from the trailing foot's landing to the lead
     // foot's leaving (phases 0.47 to 0.6 of the clip).
     let n = m.len() as f32;
-    let on_top = (0.49 * n) as usize..(0.59 * n) as usize;
-    let assist = |r: &Rollout| mean(&r.assist[on_top.clone()]);
-    let drop = |r: &Rollout| {
-        on_top
-            .clone()
-            .map(|i| m.root[i].y - r.simulated.root[i].y)
-            .fold(0.0f32, f32::max)
-    };
-    eprintln!(
-        "on the box: assist {:.3} -> {:.3} m g, pelvis drop {:.3} -> {:.3} m (without -> with the box); fell without: {}",
-        assist(&without),
-        assist(&with),
-        drop(&without),
-        drop(&with),
-        without.fell
-    );
+    let c = carried(&m, &step, (0.49 * n) as usize..(0.59 * n) as usize);
+    assert!(!c.with.fell, "the body fell off the box");
+    assert_eq!(c.with.rewards.len(), m.len(), "every frame simulated");
+    assert!(c.drop.1 < 0.05, "the box holds the body up: {}", c.drop.1);
     assert!(
-        drop(&with) < 0.05,
-        "the box holds the body up: {}",
-        drop(&with)
-    );
-    assert!(
-        without.fell || assist(&with) < 0.5 * assist(&without),
-        "the box, not the assist, bears the weight: {} with, {} without",
-        assist(&with),
-        assist(&without)
+        c.fell_without || c.assist.1 < 0.5 * c.assist.0,
+        "the box, not the assist, bears the weight: {:?} without and with",
+        c.assist
     );
 }
