@@ -1,6 +1,6 @@
 """Import an icmpg BVH export into Blender and compare it with the NPZ export.
 
-Run by hand (not in CI):
+Run by tests/io/blender.rs, or by hand:
     blender -b --python tests/blender/check_bvh_import.py -- clip.bvh clip.npz [scale] [rig]
 
 `scale` is Blender's import scale: 1 for a metres export, 0.01 for `cm`;

@@ -1,6 +1,6 @@
 """Import an icmpg glTF export into Blender and compare it with the NPZ export.
 
-Run by hand (not in CI), with the .glb and .npz written from the same motion:
+Run by tests/io/blender.rs, or by hand with the .glb and .npz written from the same motion:
     icmpg convert clip.bvh clip.npz && icmpg convert clip.npz clip.glb [--rig R]
     blender -b --python tests/blender/check_gltf_import.py -- clip.glb clip.npz [rig]
 
@@ -17,6 +17,11 @@ import os
 import sys
 
 import bpy
+import numpy as np
+
+# Blender 3.4's glTF importer (Debian 12) uses np.bool, which NumPy 1.24 removed.
+if "bool" not in np.__dict__:
+    np.bool = bool
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from npz_read import RIGS, load_npy_f32, load_scalar_f64  # noqa: E402

@@ -13,7 +13,7 @@ pub mod onnx;
 pub mod tools;
 
 #[allow(unused_imports)]
-pub use tools::{Python, python, require_tmux};
+pub use tools::{Python, python, require_blender, require_tmux};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,7 +1,7 @@
-//! The Python packages and tmux the tests talk to, set up by the tests
-//! themselves the first time and reused after: a Python environment under
-//! target/ holding `tests/requirements-python.txt`, and tmux from apt when
-//! running as root. A file lock keeps parallel test threads and test binaries
+//! The Python packages, tmux and Blender the tests talk to, set up by the
+//! tests themselves the first time and reused after: a Python environment
+//! under target/ holding `tests/requirements-python.txt`, and tmux and
+//! Blender from apt when running as root. A file lock keeps parallel test threads and test binaries
 //! from setting up at once.
 
 use std::fs::File;
@@ -64,10 +64,28 @@ pub fn python() -> Option<&'static Python> {
 /// True when tmux runs (installed from apt first when root); otherwise says why.
 pub fn require_tmux() -> bool {
     static TMUX: OnceLock<Result<(), String>> = OnceLock::new();
-    let ready = TMUX.get_or_init(|| {
+    require_debian(&TMUX, "tmux", &["-V"], &["tmux"])
+}
+
+/// True when Debian's Blender runs with numpy for its glTF importer
+/// (installed from apt first when root); otherwise says why.
+pub fn require_blender() -> bool {
+    static BLENDER: OnceLock<Result<(), String>> = OnceLock::new();
+    require_debian(&BLENDER, "blender", &["-v"], &["blender", "python3-numpy"])
+}
+
+/// Whether `program probe` runs, installing `packages` from apt the first
+/// time it does not; the answer is kept in `ready`.
+fn require_debian(
+    ready: &OnceLock<Result<(), String>>,
+    program: &str,
+    probe: &[&str],
+    packages: &[&str],
+) -> bool {
+    let ready = ready.get_or_init(|| {
         let works = || {
-            Command::new("tmux")
-                .arg("-V")
+            Command::new(program)
+                .args(probe)
                 .output()
                 .is_ok_and(|o| o.status.success())
         };
@@ -76,16 +94,18 @@ pub fn require_tmux() -> bool {
         }
         let _lock = lock(&tools_dir()?.join("apt.lock"))?;
         if !works() {
-            apt_install("tmux")?;
+            for package in packages {
+                apt_install(package)?;
+            }
         }
         works()
             .then_some(())
-            .ok_or_else(|| "tmux does not run".into())
+            .ok_or_else(|| format!("{program} does not run"))
     });
     match ready {
         Ok(()) => true,
         Err(why) => {
-            super::skip(format!("no tmux: {why}"));
+            super::skip(format!("no {program}: {why}"));
             false
         }
     }

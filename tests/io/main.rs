@@ -2,6 +2,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod blender;
 mod export;
 mod mutation;
 mod npz_numpy;
