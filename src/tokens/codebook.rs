@@ -115,21 +115,18 @@ impl Codebook {
             settings.seed,
         );
         let novel = novel_windows(&points, &centroids, &windows(added, settings.stride));
-        if !novel.is_empty() {
+        let base_entries = centroids.len() / WINDOW_DIM;
+        let room = most.saturating_sub(base_entries);
+        if !novel.is_empty() && room > 0 {
             let base_windows = points.len() / WINDOW_DIM;
-            let base_entries = centroids.len() / WINDOW_DIM;
             let wanted = (novel.len() / WINDOW_DIM * base_entries).div_ceil(base_windows);
-            let room = most.saturating_sub(base_entries);
-            let k = wanted.clamp(1, room.max(1));
-            if room > 0 {
-                centroids.extend(kmeans(
-                    &novel,
-                    WINDOW_DIM,
-                    k,
-                    settings.iterations,
-                    settings.seed,
-                ));
-            }
+            centroids.extend(kmeans(
+                &novel,
+                WINDOW_DIM,
+                wanted.clamp(1, room),
+                settings.iterations,
+                settings.seed,
+            ));
         }
         Codebook::from_centroids(centroids, settings.blend_frames)
     }

@@ -39,7 +39,7 @@ fn blender_imports_the_bvh_and_gltf_exports_with_the_joints_where_the_npz_has_th
     let dir = tempfile::tempdir().unwrap();
     for rig in ["smpl", "mixamo", "ue5"] {
         let [bvh, glb, npz] = ["bvh", "glb", "npz"].map(|e| dir.path().join(format!("{rig}.{e}")));
-        let out = crate::common::icmpg(
+        crate::common::ok(crate::common::icmpg(
             &crate::common::shared_home(),
             &[
                 "generate",
@@ -55,12 +55,7 @@ fn blender_imports_the_bvh_and_gltf_exports_with_the_joints_where_the_npz_has_th
                 "-o",
                 npz.to_str().unwrap(),
             ],
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        ));
         let report = in_blender("check_bvh_import.py", &[&bvh, &npz], &["1", rig]);
         assert!(report.contains("BLENDER-CHECK ok"), "{rig} BVH:\n{report}");
         let report = in_blender("check_gltf_import.py", &[&glb, &npz], &[rig]);
