@@ -108,6 +108,11 @@ pub struct Evaluation {
     /// Means of the simulated exports' Phys-Err over the prompts whose
     /// motion the body could play back.
     pub phys_err_simulated_mm: KinematicMetrics,
+    /// The prompts whose simulated export measures a lower Phys-Err than the
+    /// kinematic one, and those no higher (within `PHYS_ERR_TIE_MM`: a
+    /// motion that measures 0 cannot get lower).
+    pub simulated_lower: usize,
+    pub simulated_no_higher: usize,
     /// Falls of the body playing the whole motions back, and in how many
     /// prompts.
     pub simulated_falls: usize,
@@ -231,6 +236,8 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
         elapsed_ms_median: median(&elapsed),
         falls: rows.iter().flat_map(|r| r.falls.clone()).collect(),
         phys_err_simulated_mm,
+        simulated_lower: simulated_against_kinematic(&made, |s, k| s < k),
+        simulated_no_higher: simulated_against_kinematic(&made, |s, k| s < k + PHYS_ERR_TIE_MM),
         simulated_falls: rows.iter().map(|r| r.simulated_falls.len()).sum(),
         simulated_falls_prompts: rows
             .iter()
@@ -239,6 +246,19 @@ pub fn evaluate(rows: Vec<Row>, settings: MpgSettings, keep_rows: bool) -> Evalu
         settings,
         rows: keep_rows.then_some(rows),
     }
+}
+
+/// Phys-Errs this close are the same, mm.
+const PHYS_ERR_TIE_MM: f32 = 0.01;
+
+/// How many of `rows` have a simulated Phys-Err `beside` the kinematic one.
+fn simulated_against_kinematic(rows: &[&Row], beside: impl Fn(f32, f32) -> bool) -> usize {
+    rows.iter()
+        .filter(|r| {
+            r.phys_err_simulated_mm
+                .is_some_and(|s| beside(s.total, r.phys_err_mm.total))
+        })
+        .count()
 }
 
 /// The component-wise mean of `metrics` (zeros for none).
@@ -309,8 +329,15 @@ fn print_summary(e: &Evaluation) {
     );
     let s = &e.phys_err_simulated_mm;
     println!(
-        "simulated export: Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}); the body fell {} times in {} prompts playing the motions back",
-        s.total, s.penetrate, s.float, s.skate, e.simulated_falls, e.simulated_falls_prompts
+        "simulated export: Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), lower than the kinematic motion's in {} prompts and no higher in {}; the body fell {} times in {} prompts playing the motions back",
+        s.total,
+        s.penetrate,
+        s.float,
+        s.skate,
+        e.simulated_lower,
+        e.simulated_no_higher,
+        e.simulated_falls,
+        e.simulated_falls_prompts
     );
     for f in &e.falls {
         println!(

@@ -8,11 +8,16 @@
 //!
 //! - **Penetrate**: how far the lowest joint, relative to its sole height, is
 //!   below the floor.
-//! - **Float**: how far the lowest joint, relative to its sole height, is above
-//!   the floor in frames where no foot is in contact *and* the body is not in
-//!   free fall. A ballistic jump is airborne, not floating: a frame counts as
-//!   free fall when the pelvis accelerates downward within `FREE_FALL_SLACK` of
-//!   g, so only hovering (or rising without push-off) is charged.
+//! - **Float**: how far the lowest joint, relative to its sole height, is
+//!   above the floor in frames where nothing rests on the floor *and* the body
+//!   is not in free fall. A foot joint rests within `CONTACT_M` of its sole
+//!   height; any other joint within `CONTACT_M` of its `RESTING_HEIGHT`, the
+//!   flesh between it and a floor that part lies on, so a body on its back,
+//!   its seat, its knees or its hands with its feet in the air is carried,
+//!   not floating (PhysDiff measures the body's surface, not its joints). A
+//!   ballistic jump is airborne, not floating: a frame counts as free fall
+//!   when the pelvis accelerates downward within `FREE_FALL_SLACK` of g, so
+//!   only hovering (or rising without push-off) is charged.
 //! - **Skate**: horizontal travel of a foot joint that is in contact in two
 //!   consecutive frames, per 1/30 s (so clips at 120 fps measure like 30 fps).
 //!   A foot joint is in contact when it is within `CONTACT_M` of its sole height.
@@ -38,6 +43,27 @@ pub const SKATE_RATIO_HEIGHT_M: f32 = 0.05;
 /// Horizontal travel per 1/30 s above which such a foot skates.
 pub const SKATE_RATIO_STEP_M: f32 = 0.025;
 const GRAVITY: f32 = 9.81;
+
+/// How high each joint's centre lies above a floor that its part of the body
+/// rests on, m: about the half-thickness of an adult's body there (the
+/// physics body's capsules, a little more for flesh). The feet rest on their
+/// soles, measured from the rest pose instead (0 here).
+const RESTING_HEIGHT: [f32; JOINTS] = [
+    0.10, // pelvis
+    0.08, 0.08, // hips
+    0.10, // spine1
+    0.05, 0.05, // knees
+    0.10, // spine2
+    0.0, 0.0,  // ankles
+    0.10, // spine3
+    0.0, 0.0,  // toes
+    0.06, // neck
+    0.07, 0.07, // collars
+    0.10, // head
+    0.05, 0.05, // shoulders
+    0.04, 0.04, // elbows
+    0.03, 0.03, // wrists
+];
 
 /// PhysDiff's kinematic metrics, millimetres.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -90,6 +116,15 @@ pub fn kinematic_metrics_on(
             .fold(f32::INFINITY, f32::min)
     };
     let in_contact = |f: &JointPositions, j: usize| clearance(f, j) < CONTACT_M;
+    let resting = |f: &JointPositions| {
+        (0..JOINTS).any(|j| {
+            if FOOT_JOINTS.contains(&j) {
+                in_contact(f, j)
+            } else {
+                height(f, j) < RESTING_HEIGHT[j] + CONTACT_M
+            }
+        })
+    };
 
     let n = frames.len();
     let mut penetrate = 0.0;
@@ -97,8 +132,7 @@ pub fn kinematic_metrics_on(
     for (i, f) in frames.iter().enumerate() {
         let low = lowest(f);
         penetrate += (-low - TOLERANCE_M).max(0.0);
-        let grounded = FOOT_JOINTS.iter().any(|&j| in_contact(f, j));
-        if !grounded && !in_free_fall(frames, i, fps) {
+        if !resting(f) && !in_free_fall(frames, i, fps) {
             float += (low - TOLERANCE_M).max(0.0);
         }
     }
@@ -211,6 +245,27 @@ mod tests {
         let fine = Motion::standing(121);
         let fine = shifted(&fine, |i| Vec3::new(0.03 * i as f32 / 4.0, 0.0, 0.0));
         assert!((skate_ratio(&fine.joints(), 120.0) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_body_lying_on_its_back_with_its_feet_up_rests_on_the_floor() {
+        // Lying flat with the trunk's joints at its half-thickness and the
+        // legs raised: carried by its back, not floating.
+        let lying: JointPositions = std::array::from_fn(|j| {
+            let up = if FOOT_JOINTS.contains(&j) { 0.3 } else { 0.0 };
+            Vec3::new(0.0, RESTING_HEIGHT[j].max(0.05) + up, j as f32 * 0.08)
+        });
+        let frames = vec![lying; 30];
+        let k = kinematic_metrics(&frames, 30.0);
+        assert!(k.total < 1e-3, "{k:?}");
+        // The same body 20 cm higher floats by its lowest joint (the knees
+        // and arms, 25 cm up).
+        let raised: Vec<JointPositions> = frames
+            .iter()
+            .map(|f| f.map(|p| p + Vec3::new(0.0, 0.2, 0.0)))
+            .collect();
+        let k = kinematic_metrics(&raised, 30.0);
+        assert!((k.float - 245.0).abs() < 1.0, "{k:?}");
     }
 
     #[test]

@@ -31,6 +31,11 @@ pub struct PhysicsSettings {
     /// Solver substeps per reference frame (rapier solver iterations; each
     /// one integrates), so the step rate is fps x substeps.
     pub substeps: usize,
+    /// Solver substeps per frame when the body plays a whole motion back for
+    /// the simulated export (`--motion simulated`): that runs once per
+    /// export, not once per candidate, and at twice the loop's rate the
+    /// stance feet slip and jitter less.
+    pub playback_substeps: usize,
     /// Constraint solver iterations per substep: the 1 kg feet between the
     /// floor and 70 kg of body need more than rapier's default of one.
     pub solver_iterations: usize,
@@ -83,6 +88,7 @@ impl Default for PhysicsSettings {
             // walk_forward_energetic falls and the seat no longer carries
             // the body.
             substeps: 4,
+            playback_substeps: 8,
             solver_iterations: 8,
             joint_stiffness: 1000.0,
             joint_damping: 50.0,

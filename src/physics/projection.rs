@@ -1,6 +1,7 @@
 //! PhysDiff's physics projection: what the humanoid does playing a motion
 //! back from rest in its first pose.
 
+use super::PhysicsSettings;
 use super::sim::{RolloutRejected, Simulator};
 use crate::motion::Motion;
 
@@ -30,11 +31,20 @@ impl Simulator {
     /// with it the knees fold faster than a crouching body can fall and
     /// pull the feet into a hop.
     /// Where the body falls it is stood again in the motion's pose of that
-    /// frame and goes on, as PhysDiff resets its humanoid.
+    /// frame and goes on, as PhysDiff resets its humanoid. The body steps at
+    /// `playback_substeps` per frame.
     pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
         if motion.is_empty() || motion.rotations.len() != motion.len() {
             return Err(RolloutRejected::Empty);
         }
+        let playback = Simulator::new(&PhysicsSettings {
+            substeps: self.settings().playback_substeps,
+            ..self.settings().clone()
+        });
+        playback.play_back(motion)
+    }
+
+    fn play_back(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
         let n = motion.len();
         let mut simulated = Motion {
             fps: motion.fps,
@@ -54,6 +64,11 @@ impl Simulator {
             if run.fell && !fresh {
                 resets.push(i);
                 state = self.initial_state(motion.root[i], &motion.rotations[i]);
+                if i > 0 {
+                    let before = (motion.root[i - 1], &motion.rotations[i - 1]);
+                    let now = (motion.root[i], &motion.rotations[i]);
+                    state.set_moving(before, now, 1.0 / motion.fps);
+                }
                 fresh = true;
                 continue;
             }

@@ -107,6 +107,27 @@ impl SimState {
         (pos[joint::PELVIS], local_rotations(&rot))
     }
 
+    /// Sets every segment moving as the joints of the motion move from
+    /// `before` to `now` (root and local rotations) over `dt` seconds: a body
+    /// stood again in a running motion runs on instead of starting from rest
+    /// and being left behind.
+    pub(super) fn set_moving(&mut self, before: (Vec3, &Pose), now: (Vec3, &Pose), dt: f32) {
+        let skel = Skeleton::smpl22();
+        let (p0, r0) = global_transforms(skel, before.0, before.1);
+        let (p1, r1) = global_transforms(skel, now.0, now.1);
+        for j in 0..JOINTS {
+            let linvel = (p1[j] - p0[j]) / dt;
+            let angvel = rotation_vector(r1[j] * r0[j].inverse()) / dt;
+            if let Some(b) = self.bodies.get_mut(self.handles.bodies[j])
+                && linvel.is_finite()
+                && angvel.is_finite()
+            {
+                b.set_linvel(linvel, false);
+                b.set_angvel(angvel, false);
+            }
+        }
+    }
+
     /// Adds a static obstacle (a prop) to the world.
     pub(crate) fn add_obstacle(&mut self, shape: ColliderBuilder, friction: f32) {
         let fixed = self.bodies.insert(RigidBodyBuilder::fixed());

@@ -83,6 +83,21 @@ fn eval_reports_totals_and_rows_and_mpg_is_no_worse_than_open_loop() {
     );
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     let err = |v: &Value| v["phys_err_mm"]["total"].as_f64().unwrap();
+    // The prompts whose played-back motion is the cleaner one, counted from
+    // the rows.
+    let lower = rows
+        .iter()
+        .filter(|r| f(&r["phys_err_simulated_mm"], "total") < err(r))
+        .count();
+    let no_higher = rows
+        .iter()
+        .filter(|r| f(&r["phys_err_simulated_mm"], "total") < err(r) + 0.01)
+        .count();
+    assert_eq!(mpg["simulated_lower"].as_u64().unwrap() as usize, lower);
+    assert_eq!(
+        mpg["simulated_no_higher"].as_u64().unwrap() as usize,
+        no_higher
+    );
     eprintln!(
         "MPG: success {:.2} Phys-Err {:.2} R_phy {:.3} R_sem {:.3}; open loop: success {:.2} Phys-Err {:.2} R_phy {:.3} R_sem {:.3}",
         f(&mpg, "success_rate"),

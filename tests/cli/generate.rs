@@ -250,22 +250,41 @@ fn the_simulated_export_is_another_file_numpy_reads_with_the_phys_err_reported()
         std::fs::read(&simulated).unwrap(),
         "--motion simulated wrote the same file"
     );
-    // The report gives the Phys-Err of both motions, whichever was written.
-    // (The simulated one is not yet lower in general: at seed 1 "he jumps
-    // twice" measures 5.6 mm kinematic against 10.9 mm simulated, its stance
-    // feet slipping; the projection's free fall is tested in tests/physics.)
+    // The report gives the Phys-Err of both motions, whichever was written,
+    // and the body's playback is the cleaner one here (3.3 mm kinematic,
+    // 2.2 simulated; on tests/data/prompts_physics.txt it is lower on 23 to
+    // 26 of 32 prompts, a kick's stance foot still slipping in some).
     let total = |r: &Value, key: &str| r[key]["total"].as_f64().unwrap();
     for r in [&first, &again] {
         let (k, s) = (total(r, "phys_err_mm"), total(r, "phys_err_simulated_mm"));
-        assert!(
-            k.is_finite() && s.is_finite() && k >= 0.0 && s >= 0.0,
-            "{r}"
-        );
+        assert!(k.is_finite() && s.is_finite() && 0.0 <= s && s < k, "{r}");
     }
     assert_eq!(first["phys_err_mm"], again["phys_err_mm"]);
     assert_eq!(
         first["phys_err_simulated_mm"],
         again["phys_err_simulated_mm"]
+    );
+    // `[physics] playback_substeps` steps the playback only: at the loop's
+    // rate the same motion plays back otherwise.
+    let settings = dir.path().join("playback.toml");
+    std::fs::write(&settings, "[physics]\nplayback_substeps = 4\n").unwrap();
+    let coarse = ok_json(&icmpg(
+        &home,
+        &[
+            "--config",
+            settings.to_str().unwrap(),
+            "generate",
+            "walk forward, then jump",
+            "--seed",
+            "4",
+            "--json",
+        ],
+    ));
+    assert_eq!(coarse["tokens"], first["tokens"]);
+    assert_eq!(coarse["phys_err_mm"], first["phys_err_mm"]);
+    assert_ne!(
+        coarse["phys_err_simulated_mm"],
+        first["phys_err_simulated_mm"]
     );
     // Where the played-back body fell (frames inside the motion), a
     // simulated export says so; a kinematic one has no jump to warn of.

@@ -208,3 +208,43 @@ fn the_projection_lets_a_body_in_the_air_fall_as_the_tracking_assist_does_not() 
         drop(&held.simulated)
     );
 }
+
+#[test]
+fn the_projection_steps_at_the_playback_rate_and_the_feet_hold_better() {
+    let walk = gait::reference_walk(4.0);
+    let at = |substeps: usize| {
+        let sim = Simulator::new(&PhysicsSettings {
+            playback_substeps: substeps,
+            ..PhysicsSettings::default()
+        });
+        let played = sim.project(&walk).unwrap();
+        assert!(played.resets.is_empty(), "resets at {:?}", played.resets);
+        kinematic_metrics(&played.motion.joints(), walk.fps)
+    };
+    let (loop_rate, playback) = (at(PhysicsSettings::default().substeps), at(8));
+    eprintln!("walk played back at 4 substeps {loop_rate:?}, at 8 {playback:?}");
+    assert_eq!(PhysicsSettings::default().playback_substeps, 8);
+    assert!(
+        playback.skate < loop_rate.skate,
+        "{playback:?} against {loop_rate:?}"
+    );
+}
+
+#[test]
+fn a_body_stood_again_in_a_running_motion_runs_on() {
+    let sim = Simulator::new(&PhysicsSettings::default());
+    // The standing pose carried forward at 3 m/s from the first frame: the
+    // body starts at rest, falls behind and is stood again in the motion's
+    // pose, moving at the motion's speed, so it is not left behind at once.
+    let speed = 3.0;
+    let gliding = edited(&Motion::standing(40), |i, root, _| {
+        root.z += speed * i as f32 / 30.0
+    });
+    let played = sim.project(&gliding).unwrap();
+    let first = *played.resets.first().expect("the body fell behind");
+    let moved = played.motion.root[first + 1].z - played.motion.root[first].z;
+    assert!(
+        moved > 0.7 * speed / 30.0,
+        "after the reset at frame {first} the pelvis moved {moved} m in a frame"
+    );
+}
