@@ -25,11 +25,13 @@ impl Simulator {
     /// holds a body up in the air, so a jump flies as the body took off and
     /// falls at g, where the assist would hold it toward the motion's
     /// (higher) arc; its heading, lean and travel stay held, or a run's
-    /// flight phases pitch the body over. A one-frame rollout gives the
-    /// joint motors no velocity feed-forward, so they follow the motion
-    /// softer and a little later than a rollout of the whole motion does;
-    /// with it the knees fold faster than a crouching body can fall and
-    /// pull the feet into a hop.
+    /// flight phases pitch the body over. Each frame is rolled with the one
+    /// before it, so the balance feedback reads the motion's velocities
+    /// there, but the joint motors get no velocity feed-forward: they follow
+    /// the motion softer and a little later than a rollout of the whole
+    /// motion does, and with it the knees fold faster than a crouching body
+    /// can fall and pull the feet into a hop (tests/data/prompts_physics.txt
+    /// at seed 1: Phys-Err 5.7 mm without, 8.7 with, 7.0 at half of it).
     /// Where the body falls it is stood again in the motion's pose of that
     /// frame and goes on, as PhysDiff resets its humanoid. The body steps at
     /// `playback_substeps` per frame.
@@ -60,7 +62,9 @@ impl Simulator {
         while i < n {
             let supported = state.supported();
             self.hold_assist(&mut state, supported);
-            let run = self.rollout(&state, &motion.slice(i..i + 1))?;
+            let before = i.saturating_sub(1);
+            let reference = motion.slice(before..i + 1);
+            let run = self.rollout_after(&state, &reference, i - before, false)?;
             if run.fell && !fresh {
                 resets.push(i);
                 state = self.initial_state(motion.root[i], &motion.rotations[i]);

@@ -266,12 +266,28 @@ impl Simulator {
         }
     }
 
-    /// Tracks `reference` from the snapshot `from` (left untouched).
+    /// Tracks `reference` from the snapshot `from` (left untouched), the
+    /// joint motors fed the reference's joint velocities.
     pub fn rollout(&self, from: &SimState, reference: &Motion) -> Result<Rollout, RolloutRejected> {
+        self.rollout_after(from, reference, 0, true)
+    }
+
+    /// Tracks the frames of `reference` from frame `first` on, from the
+    /// snapshot `from`: the frames before it lend the velocities that the
+    /// balance feedback (and, with `motor_feed_forward`, the joint motors)
+    /// read at `first`.
+    pub(super) fn rollout_after(
+        &self,
+        from: &SimState,
+        reference: &Motion,
+        first: usize,
+        motor_feed_forward: bool,
+    ) -> Result<Rollout, RolloutRejected> {
         let (start_root, _) = from.pose();
-        let targets = Reference::new(reference, start_root)?;
+        let mut targets = Reference::new(reference, start_root)?;
+        targets.motor_feed_forward = motor_feed_forward;
         let fps = reference.fps;
-        let n = reference.len();
+        let n = reference.len().saturating_sub(first);
 
         let mut state = from.clone();
         let params = IntegrationParameters {
@@ -302,7 +318,7 @@ impl Simulator {
             rotations: Vec::with_capacity(n),
         };
         let mut fell = false;
-        for i in 0..n {
+        for (k, i) in (first..first + n).enumerate() {
             self.drive_joints(&mut state, &targets, i);
             move_anchor(&mut state, &targets, i);
             pipeline.step(
@@ -339,7 +355,7 @@ impl Simulator {
                 fell = true;
                 break;
             }
-            rewards[i] = frame_reward(&error, assist[i], self.settings.assist_penalty);
+            rewards[k] = frame_reward(&error, assist[k], self.settings.assist_penalty);
         }
         Ok(Rollout {
             rewards,
@@ -462,6 +478,9 @@ struct Reference {
     rot: Vec<[Quat; JOINTS]>,
     vel: Vec<[Vec3; JOINTS]>,
     angvel: Vec<[Vec3; JOINTS]>,
+    /// Whether `local_angvel` gives the motors the reference's joint
+    /// velocities (else zero).
+    motor_feed_forward: bool,
 }
 
 impl Reference {
@@ -557,13 +576,14 @@ impl Reference {
             rot,
             vel,
             angvel,
+            motor_feed_forward: true,
         })
     }
 
     /// Angular velocity of joint `j` relative to its parent at frame `i`,
     /// in the parent's frame (the axes rapier's motors act on).
     fn local_angvel(&self, i: usize, j: usize) -> Vec3 {
-        if self.local.len() < 2 {
+        if self.local.len() < 2 || !self.motor_feed_forward {
             return Vec3::ZERO;
         }
         let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };

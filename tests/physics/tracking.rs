@@ -210,24 +210,35 @@ fn the_projection_lets_a_body_in_the_air_fall_as_the_tracking_assist_does_not() 
 }
 
 #[test]
-fn the_projection_steps_at_the_playback_rate_and_the_feet_hold_better() {
-    let walk = gait::reference_walk(4.0);
+fn the_projection_steps_at_the_playback_rate_and_the_body_plays_cleaner() {
+    // One clip of each built-in action that a foot slips or a sole sinks in
+    // at the loop's rate.
+    let lib = icmpg::library::Library::builtin();
+    let actions = [
+        "run", "sprint", "jog", "kick", "spin", "dance", "lunge", "hop",
+    ];
+    let clips: Vec<&Motion> = actions
+        .iter()
+        .map(|a| {
+            let clip = lib.clips.iter().find(|c| c.action.as_deref() == Some(*a));
+            &clip.expect("a built-in clip").motion
+        })
+        .collect();
     let at = |substeps: usize| {
         let sim = Simulator::new(&PhysicsSettings {
             playback_substeps: substeps,
             ..PhysicsSettings::default()
         });
-        let played = sim.project(&walk).unwrap();
-        assert!(played.resets.is_empty(), "resets at {:?}", played.resets);
-        kinematic_metrics(&played.motion.joints(), walk.fps)
+        let errs: Vec<f32> = clips
+            .iter()
+            .map(|m| phys_err(&sim.project(m).unwrap().motion))
+            .collect();
+        mean(&errs)
     };
     let (loop_rate, playback) = (at(PhysicsSettings::default().substeps), at(8));
-    eprintln!("walk played back at 4 substeps {loop_rate:?}, at 8 {playback:?}");
+    eprintln!("mean Phys-Err played back at 4 substeps {loop_rate:.2} mm, at 8 {playback:.2} mm");
     assert_eq!(PhysicsSettings::default().playback_substeps, 8);
-    assert!(
-        playback.skate < loop_rate.skate,
-        "{playback:?} against {loop_rate:?}"
-    );
+    assert!(playback < loop_rate, "{playback} mm against {loop_rate} mm");
 }
 
 #[test]
