@@ -2,7 +2,7 @@
 //! back from rest in its first pose.
 
 use super::PhysicsSettings;
-use super::sim::{RolloutRejected, Simulator};
+use super::sim::{RolloutRejected, SimState, Simulator, Tracking};
 use crate::motion::Motion;
 
 /// A motion as the physics body played it back.
@@ -33,8 +33,9 @@ impl Simulator {
     /// can fall and pull the feet into a hop (tests/data/prompts_physics.txt
     /// at seed 1: Phys-Err 5.7 mm without, 8.7 with, 7.0 at half of it).
     /// Where the body falls it is stood again in the motion's pose of that
-    /// frame and goes on, as PhysDiff resets its humanoid. The body steps at
-    /// `playback_substeps` per frame.
+    /// frame and goes on, as PhysDiff resets its humanoid; a body that only
+    /// runs behind the motion has not fallen (see `Tracking::Playback`).
+    /// The body steps at `playback_substeps` per frame.
     pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
         if motion.is_empty() || motion.rotations.len() != motion.len() {
             return Err(RolloutRejected::Empty);
@@ -54,6 +55,9 @@ impl Simulator {
             rotations: Vec::with_capacity(n),
         };
         let mut resets = Vec::new();
+        // The body starts at rest: a motion the loop made starts standing
+        // (started with the motion's velocity from frame 0 to 1 as well, the
+        // motions of tests/data/prompts.txt played back 0.5 to 0.9 mm worse).
         let mut state = self.initial_state(motion.root[0], &motion.rotations[0]);
         // Whether the body was just stood up: a fall in its first frame is
         // kept, so every reset moves on.
@@ -64,15 +68,10 @@ impl Simulator {
             self.hold_assist(&mut state, supported);
             let before = i.saturating_sub(1);
             let reference = motion.slice(before..i + 1);
-            let run = self.rollout_after(&state, &reference, i - before, false)?;
+            let run = self.rollout_after(&state, &reference, i - before, Tracking::Playback)?;
             if run.fell && !fresh {
                 resets.push(i);
-                state = self.initial_state(motion.root[i], &motion.rotations[i]);
-                if i > 0 {
-                    let before = (motion.root[i - 1], &motion.rotations[i - 1]);
-                    let now = (motion.root[i], &motion.rotations[i]);
-                    state.set_moving(before, now, 1.0 / motion.fps);
-                }
+                state = self.stood_in(motion, i);
                 fresh = true;
                 continue;
             }
@@ -88,5 +87,17 @@ impl Simulator {
             motion: simulated,
             resets,
         })
+    }
+
+    /// The body stood again in `motion`'s pose of frame `i`, moving as the
+    /// motion moves into it: stood at rest in a run, it would be left behind
+    /// at once.
+    fn stood_in(&self, motion: &Motion, i: usize) -> SimState {
+        let mut state = self.initial_state(motion.root[i], &motion.rotations[i]);
+        if i > 0 {
+            let pose = |k: usize| (motion.root[k], &motion.rotations[k]);
+            state.set_moving(pose(i - 1), pose(i), 1.0 / motion.fps);
+        }
+        state
     }
 }

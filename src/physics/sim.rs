@@ -39,6 +39,24 @@ const DIVERGED_SPEED: f32 = 100.0;
 const FALL_TILT: f32 = 0.52;
 const FALL_TILT_SECONDS: f32 = 0.5;
 
+/// A played-back body whose pelvis runs this far behind (or ahead of) the
+/// motion's over the floor has lost it, however well it holds the pose, m.
+const MAX_PLAYBACK_LAG: f32 = 1.5;
+
+/// How a rollout follows its reference and when its body has fallen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Tracking {
+    /// A candidate's rollout: the joint motors are fed the reference's joint
+    /// velocities, and the body has fallen when its joints are on average
+    /// `fall_distance` from the reference's.
+    Rollout,
+    /// The physics projection: no velocity feed-forward, and the joints are
+    /// measured from the body's own place over the floor, so a body that
+    /// holds the motion's pose but runs behind it (it cannot speed up as
+    /// fast as a sprint's start) has not fallen, up to `MAX_PLAYBACK_LAG`.
+    Playback,
+}
+
 /// Why a candidate was not simulated (or its simulation was thrown away).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RolloutRejected {
@@ -269,23 +287,23 @@ impl Simulator {
     /// Tracks `reference` from the snapshot `from` (left untouched), the
     /// joint motors fed the reference's joint velocities.
     pub fn rollout(&self, from: &SimState, reference: &Motion) -> Result<Rollout, RolloutRejected> {
-        self.rollout_after(from, reference, 0, true)
+        self.rollout_after(from, reference, 0, Tracking::Rollout)
     }
 
     /// Tracks the frames of `reference` from frame `first` on, from the
-    /// snapshot `from`: the frames before it lend the velocities that the
-    /// balance feedback (and, with `motor_feed_forward`, the joint motors)
-    /// read at `first`.
+    /// snapshot `from`, as `tracking` says: the frames before `first` lend
+    /// the velocities that the balance feedback (and in a rollout the joint
+    /// motors) read there.
     pub(super) fn rollout_after(
         &self,
         from: &SimState,
         reference: &Motion,
         first: usize,
-        motor_feed_forward: bool,
+        tracking: Tracking,
     ) -> Result<Rollout, RolloutRejected> {
         let (start_root, _) = from.pose();
         let mut targets = Reference::new(reference, start_root)?;
-        targets.motor_feed_forward = motor_feed_forward;
+        targets.motor_feed_forward = tracking == Tracking::Rollout;
         let fps = reference.fps;
         let n = reference.len().saturating_sub(first);
 
@@ -349,7 +367,11 @@ impl Simulator {
             } else {
                 state.tipped_frames = 0;
             }
-            if error.pos > self.settings.fall_distance
+            let off = match tracking {
+                Tracking::Rollout => error.pos,
+                Tracking::Playback => playback_distance(&state, &targets, i),
+            };
+            if off > self.settings.fall_distance
                 || state.tipped_frames as f32 >= FALL_TILT_SECONDS * fps
             {
                 fell = true;
@@ -596,6 +618,27 @@ impl Reference {
 fn pelvis_tilt(state: &SimState, targets: &Reference, i: usize) -> f32 {
     let up = |q: Quat| q * Vec3::Y;
     up(*state.body(joint::PELVIS).rotation()).angle_between(up(targets.rot[i][joint::PELVIS]))
+}
+
+/// How far the played-back body's joints are on average from frame `i`'s,
+/// with the reference moved to the body's place over the floor (its
+/// pelvis's horizontal offset taken out); infinite once that offset passes
+/// `MAX_PLAYBACK_LAG`.
+fn playback_distance(state: &SimState, targets: &Reference, i: usize) -> f32 {
+    let lag = state.body(joint::PELVIS).translation() - targets.pos[i][joint::PELVIS];
+    let lag = Vec3::new(lag.x, 0.0, lag.z);
+    if lag.length() > MAX_PLAYBACK_LAG {
+        return f32::INFINITY;
+    }
+    (0..JOINTS)
+        .map(|j| {
+            state
+                .body(j)
+                .translation()
+                .distance(targets.pos[i][j] + lag)
+        })
+        .sum::<f32>()
+        / JOINTS as f32
 }
 
 /// Tracking error of the simulated body against frame `i`; `None` when the

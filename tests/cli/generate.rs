@@ -252,7 +252,7 @@ fn the_simulated_export_is_another_file_numpy_reads_with_the_phys_err_reported()
     );
     // The report gives the Phys-Err of both motions, whichever was written,
     // and the body's playback is the cleaner one here (3.3 mm kinematic,
-    // 2.4 simulated; on tests/data/prompts_physics.txt it is lower on 23 to
+    // 2.4 simulated; on tests/data/prompts_physics.txt it is lower on 22 to
     // 27 of 32 prompts, a kick's stance foot still slipping in some).
     let total = |r: &Value, key: &str| r[key]["total"].as_f64().unwrap();
     for r in [&first, &again] {

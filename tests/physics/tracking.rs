@@ -259,3 +259,44 @@ fn a_body_stood_again_in_a_running_motion_runs_on() {
         "after the reset at frame {first} the pelvis moved {moved} m in a frame"
     );
 }
+
+#[test]
+fn a_played_back_body_running_behind_a_sprint_has_not_fallen() {
+    // The body cannot speed up as fast as a sprint that starts from a
+    // standstill; played back, it holds the sprint's pose behind it. Its
+    // joints are then farther from the motion's than a rollout's fall
+    // distance, and it runs on (the neutral sprint: 0.88 m at most).
+    let lib = icmpg::library::Library::builtin();
+    let sim = Simulator::new(&PhysicsSettings::default());
+    let fall = PhysicsSettings::default().fall_distance;
+    let mut behind = 0;
+    for clip in lib
+        .clips
+        .iter()
+        .filter(|c| c.action.as_deref() == Some("sprint"))
+    {
+        // Held still in its first pose for a third of a second, then off.
+        let mut m = clip.motion.slice(0..1);
+        for _ in 0..10 {
+            m.root.push(m.root[0]);
+            m.rotations.push(m.rotations[0]);
+        }
+        m.root.extend_from_slice(&clip.motion.root);
+        m.rotations.extend_from_slice(&clip.motion.rotations);
+        let played = sim.project(&m).unwrap();
+        let gap = |i: usize| {
+            let (a, b) = (played.motion.frame_joints(i), m.frame_joints(i));
+            (0..22).map(|j| a[j].distance(b[j])).sum::<f32>() / 22.0
+        };
+        let widest = (0..m.len()).map(gap).fold(0.0, f32::max);
+        eprintln!(
+            "{}: resets {:?}, widest gap {widest:.2} m",
+            clip.name, played.resets
+        );
+        // (The energetic sprint's start also tips the body over: stood again.)
+        if widest > fall && played.resets.is_empty() {
+            behind += 1;
+        }
+    }
+    assert!(behind > 0, "no sprint left the body behind and running on");
+}
