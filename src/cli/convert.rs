@@ -63,7 +63,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     settings.fps = motion.fps;
     let settings = args.export.apply(&settings);
     let body = Simulator::new(&config.physics);
-    export(
+    let written = export(
         &args.output,
         &motion,
         &NpzExtras::default(),
@@ -75,7 +75,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     println!(
         "wrote {} ({} frames at {} fps)",
         args.output.display(),
-        icmpg::io::export::prepare(&motion, &settings, &body)?.len(),
+        written.map_or(0, |m| m.len()),
         settings.fps
     );
     Ok(())

@@ -244,9 +244,10 @@ pub fn prepare(
     Ok(out)
 }
 
-/// Writes `motion` to `path` (atomically) in the format its extension names.
-/// `extras` go into NPZ files; `record` is what a `.json` file holds; `body`
-/// plays the motion back when the simulated motion is asked for.
+/// Writes `motion` to `path` (atomically) in the format its extension names
+/// and returns the motion as written (`prepare`d), or `None` for a `.json`
+/// record. `extras` go into NPZ files; `record` is what a `.json` file holds;
+/// `body` plays the motion back when the simulated motion is asked for.
 pub fn export(
     path: &Path,
     motion: &Motion,
@@ -254,7 +255,7 @@ pub fn export(
     record: Option<&serde_json::Value>,
     opts: &ExportSettings,
     body: &Simulator,
-) -> Result<(), ExportError> {
+) -> Result<Option<Motion>, ExportError> {
     let format = Format::of(path)?;
     if format == Format::Json {
         let record = record.ok_or_else(|| ExportError::NoRecord {
@@ -262,7 +263,8 @@ pub fn export(
         })?;
         // A JSON value always serialises.
         let bytes = serde_json::to_vec_pretty(record).unwrap_or_default();
-        return Ok(write_atomic(path, &bytes)?);
+        write_atomic(path, &bytes)?;
+        return Ok(None);
     }
     let motion = prepare(motion, opts, body)?;
     let gltf = GltfOptions { mesh: opts.mesh };
@@ -295,7 +297,7 @@ pub fn export(
         )?,
         Format::Json => {}
     }
-    Ok(())
+    Ok(Some(motion))
 }
 
 /// Where a BVH export's props go: `<name>.props.json` beside it.

@@ -1,7 +1,9 @@
 //! Everything that changes the UI state ([`Action`]) and everything the UI
 //! asks the outside world to do ([`Effect`]).
 
+use crate::io::export::MotionSource;
 use crate::motion::Motion;
+use crate::physics::KinematicMetrics;
 use ratatui_textarea::Input;
 use std::path::PathBuf;
 
@@ -174,8 +176,12 @@ pub enum Action {
         index: usize,
         motion: Motion,
     },
+    /// A file was written: which motion, and its Phys-Err as written
+    /// (`None` for the JSON record).
     Exported {
         path: PathBuf,
+        motion: MotionSource,
+        phys_err: Option<KinematicMetrics>,
     },
     Saved {
         path: PathBuf,

@@ -6,6 +6,7 @@
 use crate::config::Config;
 use crate::motion::{Motion, TOOL_FPS};
 use crate::mpg::{Command, Engine, EngineHandle, Event, Parts, Session};
+use crate::physics::{KinematicMetrics, kinematic_metrics_on};
 use crate::tokens::Token;
 use crate::tui::action::{Action, Backend, Effect, ExportFormat, SessionEntry};
 use crate::tui::app::State;
@@ -396,9 +397,13 @@ fn perform(lp: &mut Loop, state: &mut State, effect: Effect) {
             };
             let session = current_session(state);
             background(lp, move || {
-                write_export(&parts, &session, format, &path, &options)
+                let phys_err = write_export(&parts, &session, format, &path, &options)
                     .map_err(EffectError::Export)?;
-                Ok(Action::Exported { path })
+                Ok(Action::Exported {
+                    path,
+                    motion: options.motion,
+                    phys_err,
+                })
             });
         }
         Effect::Save => {
@@ -497,13 +502,15 @@ fn current_session(state: &State) -> Session {
     session
 }
 
+/// Writes the session's motion and returns the Phys-Err of the motion as
+/// written (`None` for the JSON record).
 fn write_export(
     parts: &Parts,
     session: &Session,
     format: ExportFormat,
     path: &Path,
     export: &crate::io::ExportSettings,
-) -> Result<(), String> {
+) -> Result<Option<KinematicMetrics>, String> {
     let tokens = session.tokens();
     if tokens.is_empty() && format.holds_motion() {
         return Err("nothing generated yet to export".to_string());
@@ -519,7 +526,7 @@ fn write_export(
         tokens: Some(tokens),
         props: session.props(),
     };
-    crate::io::export::export(
+    let written = crate::io::export::export(
         path,
         &motion,
         &extras,
@@ -527,5 +534,6 @@ fn write_export(
         export,
         &parts.simulator,
     )
-    .map_err(|e| e.to_string())
+    .map_err(|e| e.to_string())?;
+    Ok(written.map(|m| kinematic_metrics_on(&m.joints(), m.fps, &extras.props)))
 }

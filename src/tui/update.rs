@@ -120,10 +120,24 @@ pub fn update(state: &mut State, action: Action) -> Vec<Effect> {
             }
             Vec::new()
         }
-        Action::Exported { path } => {
+        Action::Exported {
+            path,
+            motion,
+            phys_err,
+        } => {
             state.overlay = Overlay::None;
             state.unsaved = false;
-            state.log_line(Level::Info, format!("Wrote {}", path.display()));
+            let measured = phys_err.map_or_else(String::new, |k| {
+                format!(
+                    " ({} motion, Phys-Err {:.1} mm: penetrate {:.1}, float {:.1}, skate {:.1})",
+                    motion.name(),
+                    k.total,
+                    k.penetrate,
+                    k.float,
+                    k.skate
+                )
+            });
+            state.log_line(Level::Info, format!("Wrote {}{measured}", path.display()));
             Vec::new()
         }
         Action::Saved { path } => {

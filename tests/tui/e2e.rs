@@ -51,7 +51,9 @@ fn prompt_to_run_accept_export_and_quit() {
         "{screen}"
     );
     tmux.keys(&["Enter"]);
-    tmux.wait_for("Wrote ", Duration::from_secs(30));
+    // The log line names the motion written and its Phys-Err.
+    let screen = tmux.wait_for("Wrote ", Duration::from_secs(30));
+    assert!(screen.contains("kinematic motion, Phys-Err"), "{screen}");
 
     // Exported and nothing unsaved: q quits at once, and the terminal is back.
     tmux.keys(&["q"]);

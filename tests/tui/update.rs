@@ -302,10 +302,23 @@ fn x_opens_the_export_dialog_with_a_path_from_the_prompt() {
         &mut state,
         Action::Exported {
             path: "/tmp/exports/x.npz".into(),
+            motion: icmpg::io::export::MotionSource::Simulated,
+            phys_err: Some(icmpg::physics::KinematicMetrics {
+                penetrate: 0.1,
+                float: 0.3,
+                skate: 2.0,
+                total: 2.4,
+            }),
         },
     );
     assert!(matches!(state.overlay, Overlay::None));
     assert!(!state.unsaved);
+    // The log says which motion was written and how physically clean it is.
+    let last = &state.log.last().expect("a log line").text;
+    assert_eq!(
+        last,
+        "Wrote /tmp/exports/x.npz (simulated motion, Phys-Err 2.4 mm: penetrate 0.1, float 0.3, skate 2.0)"
+    );
 }
 
 #[test]
