@@ -77,7 +77,12 @@ impl Default for PhysicsSettings {
             // 13; 4 x 4 (0.76) 13; 3 x 8 (0.79) 8 but a built-in walk
             // falls; 3 x 6 (0.70) 13; 2 x 12 (0.71) 6 but the seat no longer
             // carries the body; 2 x 8 (0.59) 9 and standing 0.947. Without
-            // rapier's stabilization iteration (0.95) 14 fall.
+            // rapier's stabilization iteration (0.95) 14 fall. Measured again
+            // with the swing clearance (4 x 8: no Bandai falls, `bench
+            // physics` 393x on one thread): 3 x 8 runs at 502x and tracks
+            // the fixed walk at mean R 0.639 (0.629 here), but dash_old_001
+            // and run_happy_001 fall and the run family's mean R drops from
+            // 0.406 to 0.353.
             // Fewer substeps with more iterations track the walks better but
             // not the runs (fixed walk mean R / Bandai grounded mean R / run
             // family mean R / Bandai falls; 4 x 8: 0.622 / 0.635 / 0.393 / 8):
