@@ -196,7 +196,7 @@ pub fn check_file(
 
 fn print_row(row: &Row) {
     println!(
-        "{}: {} frames at {:.0} fps ({:.1} s), R_phy {:.3}, {}, Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), skate ratio {:.3}",
+        "{}: {} frames at {:.0} fps ({:.1} s), R_phy {:.3}, {}, {}, skate ratio {:.3}",
         row.file.display(),
         row.frames,
         row.fps,
@@ -206,10 +206,7 @@ fn print_row(row: &Row) {
             Some(f) => format!("fell at frame {f}"),
             None => "stayed up".to_string(),
         },
-        row.phys_err_mm.total,
-        row.phys_err_mm.penetrate,
-        row.phys_err_mm.float,
-        row.phys_err_mm.skate,
+        row.phys_err_mm,
         row.skate_ratio
     );
     if let Some(why) = &row.rejected {

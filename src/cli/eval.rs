@@ -310,7 +310,7 @@ fn print_row(row: &Row) {
 
 fn print_summary(e: &Evaluation) {
     println!(
-        "{} prompts{}: success rate {:.2}, Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), skate ratio {:.3}, R_phy {:.3}, R_sem {:.3}, median {:.0} ms",
+        "{} prompts{}: success rate {:.2}, {}, skate ratio {:.3}, R_phy {:.3}, R_sem {:.3}, median {:.0} ms",
         e.prompts,
         if e.settings.open_loop {
             " (open loop)"
@@ -318,22 +318,15 @@ fn print_summary(e: &Evaluation) {
             ""
         },
         e.success_rate,
-        e.phys_err_mm.total,
-        e.phys_err_mm.penetrate,
-        e.phys_err_mm.float,
-        e.phys_err_mm.skate,
+        e.phys_err_mm,
         e.skate_ratio,
         e.r_phy_mean,
         e.r_sem_mean,
         e.elapsed_ms_median
     );
-    let s = &e.phys_err_simulated_mm;
     println!(
-        "simulated export: Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1}), lower than the kinematic motion's in {} prompts and no higher in {}; the body fell {} times in {} prompts playing the motions back",
-        s.total,
-        s.penetrate,
-        s.float,
-        s.skate,
+        "simulated export: {}, lower than the kinematic motion's in {} prompts and no higher in {}; the body fell {} times in {} prompts playing the motions back",
+        e.phys_err_simulated_mm,
         e.simulated_lower,
         e.simulated_no_higher,
         e.simulated_falls,

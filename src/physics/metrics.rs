@@ -75,6 +75,17 @@ pub struct KinematicMetrics {
     pub total: f32,
 }
 
+impl std::fmt::Display for KinematicMetrics {
+    /// "Phys-Err 2.4 mm (penetrate 0.1, float 0.3, skate 2.0)".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Phys-Err {:.1} mm (penetrate {:.1}, float {:.1}, skate {:.1})",
+            self.total, self.penetrate, self.float, self.skate
+        )
+    }
+}
+
 /// Measures joint positions sampled at `fps` over the bare floor.
 pub fn kinematic_metrics(frames: &[JointPositions], fps: f32) -> KinematicMetrics {
     kinematic_metrics_on(frames, fps, &[])

@@ -127,16 +127,8 @@ pub fn update(state: &mut State, action: Action) -> Vec<Effect> {
         } => {
             state.overlay = Overlay::None;
             state.unsaved = false;
-            let measured = phys_err.map_or_else(String::new, |k| {
-                format!(
-                    " ({} motion, Phys-Err {:.1} mm: penetrate {:.1}, float {:.1}, skate {:.1})",
-                    motion.name(),
-                    k.total,
-                    k.penetrate,
-                    k.float,
-                    k.skate
-                )
-            });
+            let measured =
+                phys_err.map_or_else(String::new, |k| format!(": {} motion, {k}", motion.name()));
             state.log_line(Level::Info, format!("Wrote {}{measured}", path.display()));
             Vec::new()
         }

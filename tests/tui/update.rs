@@ -317,7 +317,7 @@ fn x_opens_the_export_dialog_with_a_path_from_the_prompt() {
     let last = &state.log.last().expect("a log line").text;
     assert_eq!(
         last,
-        "Wrote /tmp/exports/x.npz (simulated motion, Phys-Err 2.4 mm: penetrate 0.1, float 0.3, skate 2.0)"
+        "Wrote /tmp/exports/x.npz: simulated motion, Phys-Err 2.4 mm (penetrate 0.1, float 0.3, skate 2.0)"
     );
 }
 
