@@ -6,7 +6,7 @@ use super::generate::ExportArgs;
 use anyhow::{Context, bail};
 use icmpg::config::Config;
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
-use icmpg::io::export::{Format, export};
+use icmpg::io::export::{Body, Format, export};
 use icmpg::io::npz::{HUMANML3D_FPS, NpzExtras, read_amass, read_humanml3d_joints, read_npz};
 use icmpg::library::import::fit_rotations;
 use icmpg::motion::Motion;
@@ -69,7 +69,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         &NpzExtras::default(),
         None,
         &settings,
-        &body,
+        Body::Simulate(&body),
     )
     .with_context(|| format!("writing {}", args.output.display()))?;
     println!(

@@ -6,7 +6,7 @@ use anyhow::{Context, bail};
 use icmpg::config::Config;
 use icmpg::io::ExportSettings;
 pub use icmpg::io::export::Format;
-use icmpg::io::export::MotionSource;
+use icmpg::io::export::{Body, MotionSource};
 use icmpg::io::rig::{RestPose, Rig};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::{Drift, Outcome, run_to_end};
@@ -264,6 +264,11 @@ pub fn write_output(
     let report = match Format::of(path)? {
         Format::Json => Some(serde_json::to_value(Report::new(outcome))?),
         _ => None,
+    };
+    // The run played its motion back for the report already.
+    let body = match &outcome.playback {
+        Some(played) => Body::Simulated(&played.motion),
+        None => Body::Simulate(body),
     };
     icmpg::io::export::export(
         path,

@@ -9,6 +9,7 @@ use super::gltf::{GltfOptions, to_glb, to_gltf};
 use super::npz::{NpzExtras, write_npz};
 use super::rig::{Armature, RestPose, Rig};
 use super::{IoError, LengthUnit, atomic::write_atomic};
+use crate::llm::Prop;
 use crate::motion::Motion;
 use crate::physics::{RolloutRejected, Simulator};
 use serde::{Deserialize, Deserializer, Serialize};
@@ -210,22 +211,36 @@ impl Default for ExportSettings {
     }
 }
 
-/// The motion as it is written: kinematic or as `body` plays it back, at
-/// the export frame rate, and without its travel over the floor when in place.
+/// Where a simulated export's motion comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum Body<'a> {
+    /// This simulator plays the motion back, among the export's props.
+    Simulate(&'a Simulator),
+    /// The body has played the motion back already: what it did, one frame
+    /// per frame of the motion (a run's report plays it back once for every
+    /// file it writes).
+    Simulated(&'a Motion),
+}
+
+/// The motion as it is written: kinematic or as `body` plays it back among
+/// `props`, at the export frame rate, and without its travel over the floor
+/// when in place.
 pub fn prepare(
     motion: &Motion,
+    props: &[Prop],
     opts: &ExportSettings,
-    body: &Simulator,
+    body: Body<'_>,
 ) -> Result<Motion, ExportError> {
     let fps = check_fps(opts.fps)?;
     if motion.is_empty() {
         return Err(ExportError::Empty);
     }
     let simulated;
-    let motion = match opts.motion {
-        MotionSource::Kinematic => motion,
-        MotionSource::Simulated => {
-            simulated = body.project(motion)?.motion;
+    let motion = match (opts.motion, body) {
+        (MotionSource::Kinematic, _) => motion,
+        (MotionSource::Simulated, Body::Simulated(played)) => played,
+        (MotionSource::Simulated, Body::Simulate(simulator)) => {
+            simulated = simulator.project(motion, props)?.motion;
             &simulated
         }
     };
@@ -247,14 +262,14 @@ pub fn prepare(
 /// Writes `motion` to `path` (atomically) in the format its extension names
 /// and returns the motion as written (`prepare`d), or `None` for a `.json`
 /// record. `extras` go into NPZ files; `record` is what a `.json` file holds;
-/// `body` plays the motion back when the simulated motion is asked for.
+/// `body` gives the simulated motion when it is asked for.
 pub fn export(
     path: &Path,
     motion: &Motion,
     extras: &NpzExtras,
     record: Option<&serde_json::Value>,
     opts: &ExportSettings,
-    body: &Simulator,
+    body: Body<'_>,
 ) -> Result<Option<Motion>, ExportError> {
     let format = Format::of(path)?;
     if format == Format::Json {
@@ -266,7 +281,7 @@ pub fn export(
         write_atomic(path, &bytes)?;
         return Ok(None);
     }
-    let motion = prepare(motion, opts, body)?;
+    let motion = prepare(motion, &extras.props, opts, body)?;
     let gltf = GltfOptions { mesh: opts.mesh };
     match format {
         Format::Bvh => {
@@ -322,7 +337,7 @@ mod tests {
         assert!(toml::from_str::<ExportSettings>("foot_lock = \"sometimes\"").is_err());
     }
 
-    fn body() -> Simulator {
+    fn simulator() -> Simulator {
         Simulator::new(&PhysicsSettings::default())
     }
 
@@ -342,7 +357,7 @@ mod tests {
             in_place: true,
             ..ExportSettings::default()
         };
-        let out = prepare(&m, &opts, &body()).unwrap();
+        let out = prepare(&m, &[], &opts, Body::Simulate(&simulator())).unwrap();
         assert_eq!(out.len(), 61);
         assert_eq!(out.fps, 60.0);
         for (f, r) in out.root.iter().enumerate() {
@@ -351,7 +366,13 @@ mod tests {
         }
         // The height is kept: frame 2 at 60 fps is frame 1 at 30.
         assert!((out.root[2].y - m.root[1].y).abs() < 1e-6);
-        let travel = prepare(&m, &ExportSettings::default(), &body()).unwrap();
+        let travel = prepare(
+            &m,
+            &[],
+            &ExportSettings::default(),
+            Body::Simulate(&simulator()),
+        )
+        .unwrap();
         assert!((travel.root[30] - m.root[30]).length() < 1e-6);
     }
 
@@ -383,7 +404,15 @@ mod tests {
         let path = dir.path().join("run.json");
         let m = walk(3);
         let opts = ExportSettings::default();
-        let err = export(&path, &m, &NpzExtras::default(), None, &opts, &body()).unwrap_err();
+        let err = export(
+            &path,
+            &m,
+            &NpzExtras::default(),
+            None,
+            &opts,
+            Body::Simulate(&simulator()),
+        )
+        .unwrap_err();
         assert!(matches!(err, ExportError::NoRecord { .. }), "{err}");
         let record = serde_json::json!({"prompt": "walk"});
         export(
@@ -392,7 +421,7 @@ mod tests {
             &NpzExtras::default(),
             Some(&record),
             &opts,
-            &body(),
+            Body::Simulate(&simulator()),
         )
         .unwrap();
         let back: serde_json::Value =
@@ -408,12 +437,18 @@ mod tests {
         for (f, r) in m.root.iter_mut().enumerate() {
             r.y += 0.2 * (f as f32 / 39.0);
         }
-        let kinematic = prepare(&m, &ExportSettings::default(), &body()).unwrap();
+        let kinematic = prepare(
+            &m,
+            &[],
+            &ExportSettings::default(),
+            Body::Simulate(&simulator()),
+        )
+        .unwrap();
         let opts = ExportSettings {
             motion: MotionSource::Simulated,
             ..ExportSettings::default()
         };
-        let simulated = prepare(&m, &opts, &body()).unwrap();
+        let simulated = prepare(&m, &[], &opts, Body::Simulate(&simulator())).unwrap();
         assert_eq!(simulated.len(), kinematic.len());
         assert_eq!(kinematic.root, m.root);
         let lift = |x: &Motion| x.root[39].y - x.root[0].y;

@@ -536,9 +536,7 @@ fn advance(parts: &Parts, at: &Snapshot, r: Rolled) -> Snapshot {
         _ => {
             let mut sim = parts.state_at_end_of(&r.motion);
             let friction = parts.simulator.settings().friction;
-            for (_, p) in &props {
-                props::place(&mut sim, p, friction);
-            }
+            props::place_all(&mut sim, props.iter().map(|(_, p)| p), friction);
             sim
         }
     };

@@ -5,7 +5,7 @@ use super::driver::{Engine, SaveTo};
 use super::parts::Parts;
 use super::types::{Event, Session, Summary};
 use crate::motion::Motion;
-use crate::physics::{KinematicMetrics, kinematic_metrics, kinematic_metrics_on};
+use crate::physics::{KinematicMetrics, kinematic_metrics_on};
 use crate::tokens::FRAMES_PER_TOKEN;
 use glam::Vec3;
 use serde::Serialize;
@@ -43,9 +43,13 @@ pub struct Outcome {
 }
 
 /// The simulated export of a finished run, measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Playback {
-    /// PhysDiff's Penetrate, Float, Skate and Phys-Err of what the body did, mm.
+    /// What the body did, one frame per frame of the motion: what a
+    /// simulated export writes.
+    pub motion: Motion,
+    /// PhysDiff's Penetrate, Float, Skate and Phys-Err of what the body did
+    /// among the session's props, mm.
     pub metrics: KinematicMetrics,
     /// Frames where the body had fallen and was stood again in the motion's
     /// pose: the simulated motion jumps there.
@@ -122,10 +126,15 @@ pub async fn run_to_end(
                 let props = session.props();
                 let metrics = kinematic_metrics_on(&motion.joints(), motion.fps, &props);
                 let drift = Drift::measure(&session, &motion, &ends);
-                let playback = parts.simulator.project(&motion).ok().map(|p| Playback {
-                    metrics: kinematic_metrics(&p.motion.joints(), p.motion.fps),
-                    falls: p.resets,
-                });
+                let playback = parts
+                    .simulator
+                    .project(&motion, &props)
+                    .ok()
+                    .map(|p| Playback {
+                        metrics: kinematic_metrics_on(&p.motion.joints(), p.motion.fps, &props),
+                        falls: p.resets,
+                        motion: p.motion,
+                    });
                 return Ok(Outcome {
                     session: *session,
                     summary,

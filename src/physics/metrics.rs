@@ -7,7 +7,8 @@
 //! over frames, and ignore errors under `TOLERANCE_M` (5 mm):
 //!
 //! - **Penetrate**: how far the lowest joint, relative to its sole height, is
-//!   below the floor.
+//!   below the floor, or a joint inside a prop's side from that side, if
+//!   deeper.
 //! - **Float**: how far the lowest joint, relative to its sole height, is
 //!   above the floor in frames where nothing rests on the floor *and* the body
 //!   is not in free fall. A foot joint rests within `CONTACT_M` of its sole
@@ -91,18 +92,28 @@ pub fn kinematic_metrics(frames: &[JointPositions], fps: f32) -> KinematicMetric
     kinematic_metrics_on(frames, fps, &[])
 }
 
-/// Where a point would rest: the top of the highest of `props` under it, else
-/// the floor.
-fn ground_under(at: Vec3, props: &[Prop]) -> f32 {
-    let covers = |p: &&Prop| {
+/// What a point meets: the top of the highest of `props` it stands on or
+/// would be pushed up out of, else the floor; and how deep it is inside the
+/// side of a prop it would leave sideways sooner than upwards, m. A toe that
+/// touches a box's side at floor level is beside the box, not 26 cm under
+/// its top.
+fn ground_under(at: Vec3, props: &[Prop]) -> (f32, f32) {
+    let mut ground = 0.0_f32;
+    let mut side = 0.0_f32;
+    for p in props {
         let (centre, half) = (Vec3::from_array(p.position), Vec3::from_array(p.size) * 0.5);
-        (at.x - centre.x).abs() <= half.x && (at.z - centre.z).abs() <= half.z
-    };
-    props
-        .iter()
-        .filter(covers)
-        .map(|p| p.position[1] + 0.5 * p.size[1])
-        .fold(0.0, f32::max)
+        let inside = (half.x - (at.x - centre.x).abs()).min(half.z - (at.z - centre.z).abs());
+        if inside < 0.0 {
+            continue;
+        }
+        let top = centre.y + half.y;
+        if top - at.y <= inside {
+            ground = ground.max(top);
+        } else {
+            side = side.max(inside);
+        }
+    }
+    (ground, side)
 }
 
 /// Measures joint positions sampled at `fps` in a world with `props` on the
@@ -116,7 +127,13 @@ pub fn kinematic_metrics_on(
         return KinematicMetrics::default();
     }
     let soles = Skeleton::smpl22().sole_heights();
-    let height = |f: &JointPositions, j: usize| f[j].y - ground_under(f[j], props);
+    let height = |f: &JointPositions, j: usize| f[j].y - ground_under(f[j], props).0;
+    // How deep the deepest joint is in a prop's side.
+    let in_side = |f: &JointPositions| {
+        (0..JOINTS)
+            .map(|j| ground_under(f[j], props).1)
+            .fold(0.0, f32::max)
+    };
     // Height of a foot joint above its own resting level.
     let clearance = |f: &JointPositions, j: usize| height(f, j) - soles[j];
     let lowest = |f: &JointPositions| {
@@ -142,7 +159,7 @@ pub fn kinematic_metrics_on(
     let mut float = 0.0;
     for (i, f) in frames.iter().enumerate() {
         let low = lowest(f);
-        penetrate += (-low - TOLERANCE_M).max(0.0);
+        penetrate += ((-low).max(in_side(f)) - TOLERANCE_M).max(0.0);
         if !resting(f) && !in_free_fall(frames, i, fps) {
             float += (low - TOLERANCE_M).max(0.0);
         }
@@ -302,5 +319,31 @@ mod tests {
             (at_120.skate - (1000.0 / 30.0 - 5.0)).abs() < 0.5,
             "{at_120:?}"
         );
+    }
+
+    #[test]
+    fn a_box_charges_what_sinks_into_its_top_or_its_side() {
+        use crate::llm::{Prop, PropKind};
+        let m = Motion::standing(30);
+        let toe_z = m.frame_joints(0)[joint::L_FOOT].z;
+        // A box 26 cm high whose near side is 1 cm behind the toes.
+        let beside = Prop {
+            kind: PropKind::Box,
+            position: [0.0, 0.13, toe_z - 0.01 + 0.5],
+            size: [1.0, 0.26, 1.0],
+        };
+        let k = kinematic_metrics_on(&m.joints(), 30.0, std::slice::from_ref(&beside));
+        assert!((k.penetrate - 5.0).abs() < 0.5, "{k:?}");
+        // Standing on a box under the whole body, and 10 cm into it.
+        let under = Prop {
+            position: [0.0, 0.13, 0.0],
+            ..beside
+        };
+        let on = shifted(&m, |_| Vec3::new(0.0, 0.26, 0.0));
+        let k = kinematic_metrics_on(&on.joints(), 30.0, std::slice::from_ref(&under));
+        assert!(k.total < 1e-3, "{k:?}");
+        let sunk = shifted(&m, |_| Vec3::new(0.0, 0.16, 0.0));
+        let k = kinematic_metrics_on(&sunk.joints(), 30.0, &[under]);
+        assert!((k.penetrate - 95.0).abs() < 1.0, "{k:?}");
     }
 }

@@ -2,7 +2,9 @@
 //! back from rest in its first pose.
 
 use super::PhysicsSettings;
+use super::props;
 use super::sim::{RolloutRejected, SimState, Simulator, Tracking};
+use crate::llm::Prop;
 use crate::motion::Motion;
 
 /// A motion as the physics body played it back.
@@ -35,8 +37,10 @@ impl Simulator {
     /// Where the body falls it is stood again in the motion's pose of that
     /// frame and goes on, as PhysDiff resets its humanoid; a body that only
     /// runs behind the motion has not fallen (see `Tracking::Playback`).
-    /// The body steps at `playback_substeps` per frame.
-    pub fn project(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
+    /// The body steps at `playback_substeps` per frame, in a world with
+    /// `props` in it: a body that sat on a chair or stepped onto a box in the
+    /// loop finds them again when it plays the motion back.
+    pub fn project(&self, motion: &Motion, props: &[Prop]) -> Result<Projection, RolloutRejected> {
         if motion.is_empty() || motion.rotations.len() != motion.len() {
             return Err(RolloutRejected::Empty);
         }
@@ -44,10 +48,10 @@ impl Simulator {
             substeps: self.settings().playback_substeps,
             ..self.settings().clone()
         });
-        playback.play_back(motion)
+        playback.play_back(motion, props)
     }
 
-    fn play_back(&self, motion: &Motion) -> Result<Projection, RolloutRejected> {
+    fn play_back(&self, motion: &Motion, props: &[Prop]) -> Result<Projection, RolloutRejected> {
         let n = motion.len();
         let mut simulated = Motion {
             fps: motion.fps,
@@ -59,6 +63,7 @@ impl Simulator {
         // (started with the motion's velocity from frame 0 to 1 as well, the
         // motions of tests/data/prompts.txt played back 0.5 to 0.9 mm worse).
         let mut state = self.initial_state(motion.root[0], &motion.rotations[0]);
+        props::place_all(&mut state, props, self.settings().friction);
         // Whether the body was just stood up: a fall in its first frame is
         // kept, so every reset moves on.
         let mut fresh = true;
@@ -71,7 +76,7 @@ impl Simulator {
             let run = self.rollout_after(&state, &reference, i - before, Tracking::Playback)?;
             if run.fell && !fresh {
                 resets.push(i);
-                state = self.stood_in(motion, i);
+                state = self.stood_in(motion, i, props);
                 fresh = true;
                 continue;
             }
@@ -89,11 +94,12 @@ impl Simulator {
         })
     }
 
-    /// The body stood again in `motion`'s pose of frame `i`, moving as the
-    /// motion moves into it: stood at rest in a run, it would be left behind
-    /// at once.
-    fn stood_in(&self, motion: &Motion, i: usize) -> SimState {
+    /// The body stood again in `motion`'s pose of frame `i` among `props`,
+    /// moving as the motion moves into it: stood at rest in a run, it would
+    /// be left behind at once.
+    fn stood_in(&self, motion: &Motion, i: usize, props: &[Prop]) -> SimState {
         let mut state = self.initial_state(motion.root[i], &motion.rotations[i]);
+        props::place_all(&mut state, props, self.settings().friction);
         if i > 0 {
             let pose = |k: usize| (motion.root[k], &motion.rotations[k]);
             state.set_moving(pose(i - 1), pose(i), 1.0 / motion.fps);

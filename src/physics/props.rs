@@ -115,3 +115,14 @@ pub fn place(state: &mut SimState, prop: &Prop, friction: f32) {
         .translation(Vec3::from_array(prop.position));
     state.add_obstacle(shape, friction);
 }
+
+/// Puts every one of `props` in `state`'s world (see `place`).
+pub fn place_all<'a>(
+    state: &mut SimState,
+    props: impl IntoIterator<Item = &'a Prop>,
+    friction: f32,
+) {
+    for prop in props {
+        place(state, prop, friction);
+    }
+}

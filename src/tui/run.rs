@@ -532,7 +532,7 @@ fn write_export(
         &extras,
         Some(&record),
         export,
-        &parts.simulator,
+        crate::io::export::Body::Simulate(&parts.simulator),
     )
     .map_err(|e| e.to_string())?;
     Ok(written.map(|m| kinematic_metrics_on(&m.joints(), m.fps, &extras.props)))

@@ -115,7 +115,7 @@ fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
     // by frame, without the motion's joint velocities as feed-forward, it
     // lags the walk more than one rollout of it does (6 and 3 cm on average).
     let walk = gait::reference_walk(3.0);
-    let clean = sim.project(&walk).unwrap();
+    let clean = sim.project(&walk, &[]).unwrap();
     assert!(clean.resets.is_empty(), "resets at {:?}", clean.resets);
     assert_eq!(clean.motion.len(), walk.len());
     assert_eq!(clean.motion.fps, walk.fps);
@@ -136,7 +136,7 @@ fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
         root.y -= 0.1 * (i as f32 / 20.0).min(1.0)
     });
     let penetrate = |m: &Motion| kinematic_metrics(&m.joints(), m.fps).penetrate;
-    let held = sim.project(&sinking).unwrap();
+    let held = sim.project(&sinking, &[]).unwrap();
     assert!(
         penetrate(&held.motion) < 0.1 * penetrate(&sinking),
         "penetrate {} mm simulated, {} mm asked",
@@ -148,7 +148,7 @@ fn the_projection_plays_every_frame_and_stands_the_body_again_after_a_fall() {
     let rising = edited(&Motion::standing(60), |i, root, _| {
         root.y += 0.6 * (i as f32 / 20.0).min(1.0)
     });
-    let lifted = sim.project(&rising).unwrap();
+    let lifted = sim.project(&rising, &[]).unwrap();
     assert_eq!(lifted.motion.len(), rising.len());
     let first = *lifted.resets.first().expect("the body fell and was reset");
     assert!(first > 5, "reset at frame {first}");
@@ -183,7 +183,29 @@ fn a_body_the_assist_holds_leaning_on_planted_feet_has_fallen() {
         "the joints were {gap} m off: the distance test alone saw this fall"
     );
     // Played back, the body is stood again in the motion's pose.
-    assert!(!sim.project(&gliding).unwrap().resets.is_empty());
+    assert!(!sim.project(&gliding, &[]).unwrap().resets.is_empty());
+}
+
+#[test]
+fn a_body_standing_on_a_box_plays_back_on_the_box() {
+    use icmpg::llm::{Prop, PropKind};
+    let sim = Simulator::new(&PhysicsSettings::default());
+    // Standing still on a box 30 cm high, as the end of a step-up does.
+    let on_box = edited(&Motion::standing(45), |_, root, _| root.y += 0.3);
+    let the_box = Prop {
+        kind: PropKind::Box,
+        position: [0.0, 0.15, 0.0],
+        size: [0.8, 0.3, 0.8],
+    };
+    let drop = |props: &[Prop]| {
+        let played = sim.project(&on_box, props).unwrap();
+        on_box.root[44].y - played.motion.root[44].y
+    };
+    let held = drop(std::slice::from_ref(&the_box));
+    assert!(held.abs() < 0.03, "on the box the body sank {held} m");
+    // With nothing under it the body falls to the floor.
+    let fell = drop(&[]);
+    assert!(fell > 0.2, "with no box the body dropped {fell} m");
 }
 
 #[test]
@@ -195,7 +217,7 @@ fn the_projection_lets_a_body_in_the_air_fall_as_the_tracking_assist_does_not() 
     // Frames 0 and 6 are the poses after the first and the seventh step.
     let drop = |m: &Motion| m.root[0].y - m.root[6].y;
     let fall = 0.5 * 9.81 * ((7.0f32 / 30.0).powi(2) - (1.0f32 / 30.0).powi(2));
-    let projected = sim.project(&hovering).unwrap();
+    let projected = sim.project(&hovering, &[]).unwrap();
     assert!(
         drop(&projected.motion) > 0.9 * fall,
         "the projected body fell {} m in 0.2 s (free fall {fall} m)",
@@ -231,7 +253,7 @@ fn the_projection_steps_at_the_playback_rate_and_the_body_plays_cleaner() {
         });
         let errs: Vec<f32> = clips
             .iter()
-            .map(|m| phys_err(&sim.project(m).unwrap().motion))
+            .map(|m| phys_err(&sim.project(m, &[]).unwrap().motion))
             .collect();
         mean(&errs)
     };
@@ -251,7 +273,7 @@ fn a_body_stood_again_in_a_running_motion_runs_on() {
     let gliding = edited(&Motion::standing(40), |i, root, _| {
         root.z += speed * i as f32 / 30.0
     });
-    let played = sim.project(&gliding).unwrap();
+    let played = sim.project(&gliding, &[]).unwrap();
     let first = *played.resets.first().expect("the body fell behind");
     let moved = played.motion.root[first + 1].z - played.motion.root[first].z;
     assert!(
@@ -283,7 +305,7 @@ fn a_played_back_body_running_behind_a_sprint_has_not_fallen() {
         }
         m.root.extend_from_slice(&clip.motion.root);
         m.rotations.extend_from_slice(&clip.motion.rotations);
-        let played = sim.project(&m).unwrap();
+        let played = sim.project(&m, &[]).unwrap();
         let gap = |i: usize| {
             let (a, b) = (played.motion.frame_joints(i), m.frame_joints(i));
             (0..22).map(|j| a[j].distance(b[j])).sum::<f32>() / 22.0
