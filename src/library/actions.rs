@@ -63,6 +63,11 @@ pub struct Action {
     /// action decodes as before (see `Codebook::train_growing`).
     #[serde(default)]
     pub extends_codebook: bool,
+    /// What a clause right after this action may say that its motion does
+    /// already ("step down" after a step-up, which steps back down): the
+    /// offline planner plans nothing more for it.
+    #[serde(default)]
+    pub includes: Vec<String>,
 }
 
 impl Action {

@@ -250,6 +250,7 @@ fn new_action<'a>(name: &str, label: &str, clips: impl Iterator<Item = &'a Clip>
         idle: false,
         prop: None,
         extends_codebook: false,
+        includes: Vec::new(),
     }
 }
 

@@ -294,6 +294,9 @@ struct IndexedAction {
     postures: Postures,
     /// The prop the action is made for (a step-up's box), if any.
     prop: Option<PropKind>,
+    /// The stems of each phrase a clause after it may say that it does
+    /// already.
+    includes: Vec<BTreeSet<String>>,
 }
 
 impl IndexedAction {
@@ -450,6 +453,7 @@ impl ActionIndex {
         self.actions.push(IndexedAction {
             postures: Postures::default(),
             prop: None,
+            includes: Vec::new(),
             texts,
             name: name.to_string(),
             verb: verb.to_string(),
@@ -474,6 +478,39 @@ impl ActionIndex {
         if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
             a.prop = prop;
         }
+    }
+
+    /// What a clause after the action may say that its motion does already.
+    pub fn set_includes(&mut self, name: &str, phrases: &[String]) {
+        let stems: Vec<BTreeSet<String>> = phrases
+            .iter()
+            .map(|p| self.word_stems(p))
+            .filter(|s| !s.is_empty())
+            .collect();
+        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+            a.includes = stems;
+        }
+    }
+
+    /// Whether `clause`, right after action `previous`, says something that
+    /// action's motion does already: it holds every word of one of the
+    /// action's `includes` phrases ("step back down" holds "step down").
+    pub fn already_done(&self, previous: &str, clause: &str) -> bool {
+        let Some(a) = self.actions.iter().find(|a| a.name == previous) else {
+            return false;
+        };
+        let words = self.word_stems(clause);
+        a.includes.iter().any(|phrase| phrase.is_subset(&words))
+    }
+
+    /// The stems of a text's words, as typed: no phrase of the lexicon read
+    /// into another ("step down" stays itself).
+    fn word_stems(&self, text: &str) -> BTreeSet<String> {
+        let lower = text.to_lowercase().replace('-', "");
+        split_words(&lower)
+            .into_iter()
+            .map(|w| self.reader.stem(w))
+            .collect()
     }
 
     /// The index of an action set (the built-in one, or a person's own)
@@ -517,6 +554,7 @@ impl ActionIndex {
             );
             index.set_postures(&a.name, a.postures());
             index.set_prop(&a.name, a.prop);
+            index.set_includes(&a.name, &a.includes);
         }
         index
     }

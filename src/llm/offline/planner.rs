@@ -149,9 +149,18 @@ impl OfflinePlanner {
         if text.trim().is_empty() {
             return Err(LlmError::EmptyPrompt);
         }
-        let mut segments = Vec::new();
+        let mut segments: Vec<Segment> = Vec::new();
         let mut notes = Vec::new();
         for clause in self.clauses(text) {
+            if let Some(previous) = segments.last()
+                && self.actions.already_done(&previous.action, &clause)
+            {
+                notes.push(format!(
+                    "\"{clause}\": {} does it already; nothing more planned",
+                    previous.action
+                ));
+                continue;
+            }
             match self
                 .segment_for(&clause)
                 .or_else(|| self.approximated(&clause))
@@ -239,6 +248,7 @@ fn prop_named(clause: &str, sits: bool, made_for: Option<PropKind>) -> Option<Pr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::library::actions::ActionSet;
     use crate::llm::Side;
     use crate::llm::offline::actions::tests::small_index;
 
@@ -283,6 +293,37 @@ mod tests {
             p.plan_text("the sky is blue"),
             Err(LlmError::NoAction(_))
         ));
+    }
+
+    #[test]
+    fn getting_down_after_a_step_up_is_the_step_up_itself() {
+        let p = OfflinePlanner::new(ActionIndex::from_action_set(ActionSet::builtin()));
+        let actions = |text: &str| -> Vec<String> {
+            let plan = p.plan_text(text).unwrap();
+            plan.segments.iter().map(|s| s.action.clone()).collect()
+        };
+        // The step-up steps back down: saying so plans nothing more.
+        for text in [
+            "step onto a box, then step down",
+            "step onto a box and step back down",
+            "climb onto a box, then climb down",
+            "step up onto the box, then step off it",
+        ] {
+            assert_eq!(actions(text), ["step_up"], "{text}");
+        }
+        let plan = p.plan_text("step onto a box, then step down").unwrap();
+        assert!(plan.cot.contains("step_up does it already"), "{}", plan.cot);
+        // What else the text says is still planned, and only right after
+        // the step-up is getting down part of it.
+        assert_eq!(
+            actions("step onto a box, then step down, then wave"),
+            ["step_up", "wave"]
+        );
+        assert_eq!(
+            actions("step onto a box, then walk forward"),
+            ["step_up", "walk_forward"]
+        );
+        assert_ne!(actions("walk forward, then step down"), ["walk_forward"]);
     }
 
     #[test]
