@@ -341,6 +341,11 @@ mod tests {
         Simulator::new(&PhysicsSettings::default())
     }
 
+    /// `m` as written with `opts` and no props.
+    fn prepared(m: &Motion, opts: &ExportSettings) -> Motion {
+        prepare(m, &[], opts, Body::Simulate(&simulator())).unwrap()
+    }
+
     fn walk(frames: usize) -> Motion {
         let mut m = Motion::standing(frames);
         for (f, r) in m.root.iter_mut().enumerate() {
@@ -357,7 +362,7 @@ mod tests {
             in_place: true,
             ..ExportSettings::default()
         };
-        let out = prepare(&m, &[], &opts, Body::Simulate(&simulator())).unwrap();
+        let out = prepared(&m, &opts);
         assert_eq!(out.len(), 61);
         assert_eq!(out.fps, 60.0);
         for (f, r) in out.root.iter().enumerate() {
@@ -366,13 +371,7 @@ mod tests {
         }
         // The height is kept: frame 2 at 60 fps is frame 1 at 30.
         assert!((out.root[2].y - m.root[1].y).abs() < 1e-6);
-        let travel = prepare(
-            &m,
-            &[],
-            &ExportSettings::default(),
-            Body::Simulate(&simulator()),
-        )
-        .unwrap();
+        let travel = prepared(&m, &ExportSettings::default());
         assert!((travel.root[30] - m.root[30]).length() < 1e-6);
     }
 
@@ -437,18 +436,12 @@ mod tests {
         for (f, r) in m.root.iter_mut().enumerate() {
             r.y += 0.2 * (f as f32 / 39.0);
         }
-        let kinematic = prepare(
-            &m,
-            &[],
-            &ExportSettings::default(),
-            Body::Simulate(&simulator()),
-        )
-        .unwrap();
+        let kinematic = prepared(&m, &ExportSettings::default());
         let opts = ExportSettings {
             motion: MotionSource::Simulated,
             ..ExportSettings::default()
         };
-        let simulated = prepare(&m, &[], &opts, Body::Simulate(&simulator())).unwrap();
+        let simulated = prepared(&m, &opts);
         assert_eq!(simulated.len(), kinematic.len());
         assert_eq!(kinematic.root, m.root);
         let lift = |x: &Motion| x.root[39].y - x.root[0].y;
