@@ -62,8 +62,7 @@ impl Simulator {
         // The body starts at rest: a motion the loop made starts standing
         // (started with the motion's velocity from frame 0 to 1 as well, the
         // motions of tests/data/prompts.txt played back 0.5 to 0.9 mm worse).
-        let mut state = self.initial_state(motion.root[0], &motion.rotations[0]);
-        props::place_all(&mut state, props, self.settings().friction);
+        let mut state = self.stood_in(motion, 0, props);
         // Whether the body was just stood up: a fall in its first frame is
         // kept, so every reset moves on.
         let mut fresh = true;
@@ -94,9 +93,9 @@ impl Simulator {
         })
     }
 
-    /// The body stood again in `motion`'s pose of frame `i` among `props`,
-    /// moving as the motion moves into it: stood at rest in a run, it would
-    /// be left behind at once.
+    /// The body stood in `motion`'s pose of frame `i` among `props`, moving
+    /// as the motion moves into it (at rest at frame 0): stood again at rest
+    /// in a run, it would be left behind at once.
     fn stood_in(&self, motion: &Motion, i: usize, props: &[Prop]) -> SimState {
         let mut state = self.initial_state(motion.root[i], &motion.rotations[i]);
         props::place_all(&mut state, props, self.settings().friction);

@@ -302,8 +302,7 @@ impl Simulator {
         tracking: Tracking,
     ) -> Result<Rollout, RolloutRejected> {
         let (start_root, _) = from.pose();
-        let mut targets = Reference::new(reference, start_root)?;
-        targets.motor_feed_forward = tracking == Tracking::Rollout;
+        let targets = Reference::new(reference, start_root, tracking == Tracking::Rollout)?;
         let fps = reference.fps;
         let n = reference.len().saturating_sub(first);
 
@@ -506,7 +505,13 @@ struct Reference {
 }
 
 impl Reference {
-    fn new(m: &Motion, start_root: Vec3) -> Result<Reference, RolloutRejected> {
+    /// `m` checked and its kinematics precomputed for a body whose pelvis
+    /// is at `start_root`; `motor_feed_forward` as the field says.
+    fn new(
+        m: &Motion,
+        start_root: Vec3,
+        motor_feed_forward: bool,
+    ) -> Result<Reference, RolloutRejected> {
         let names = Skeleton::smpl22().names();
         if m.is_empty() || m.rotations.len() != m.len() {
             return Err(RolloutRejected::Empty);
@@ -598,7 +603,7 @@ impl Reference {
             rot,
             vel,
             angvel,
-            motor_feed_forward: true,
+            motor_feed_forward,
         })
     }
 

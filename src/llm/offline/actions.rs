@@ -466,16 +466,24 @@ impl ActionIndex {
         });
     }
 
+    fn indexed(&self, name: &str) -> Option<&IndexedAction> {
+        self.actions.iter().find(|a| a.name == name)
+    }
+
+    fn indexed_mut(&mut self, name: &str) -> Option<&mut IndexedAction> {
+        self.actions.iter_mut().find(|a| a.name == name)
+    }
+
     /// The postures an action starts from and ends in (standing unless set).
     pub fn set_postures(&mut self, name: &str, postures: Postures) {
-        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+        if let Some(a) = self.indexed_mut(name) {
             a.postures = postures;
         }
     }
 
     /// The prop an action is made for: the body stands or sits on it.
     pub fn set_prop(&mut self, name: &str, prop: Option<PropKind>) {
-        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+        if let Some(a) = self.indexed_mut(name) {
             a.prop = prop;
         }
     }
@@ -487,7 +495,7 @@ impl ActionIndex {
             .map(|p| self.word_stems(p))
             .filter(|s| !s.is_empty())
             .collect();
-        if let Some(a) = self.actions.iter_mut().find(|a| a.name == name) {
+        if let Some(a) = self.indexed_mut(name) {
             a.includes = stems;
         }
     }
@@ -496,7 +504,7 @@ impl ActionIndex {
     /// action's motion does already: it holds every word of one of the
     /// action's `includes` phrases ("step back down" holds "step down").
     pub fn already_done(&self, previous: &str, clause: &str) -> bool {
-        let Some(a) = self.actions.iter().find(|a| a.name == previous) else {
+        let Some(a) = self.indexed(previous) else {
             return false;
         };
         let words = self.word_stems(clause);
@@ -561,25 +569,19 @@ impl ActionIndex {
 
     /// An action of the set by its id, as a match of no particular score.
     pub fn get(&self, name: &str) -> Option<ActionMatch> {
-        self.actions
-            .iter()
-            .find(|a| a.name == name)
-            .map(|a| a.matched(0.0, false))
+        self.indexed(name).map(|a| a.matched(0.0, false))
     }
 
     /// The postures an action starts from and ends in, `None` for an id
     /// not in the set.
     pub fn postures(&self, name: &str) -> Option<Postures> {
-        self.actions
-            .iter()
-            .find(|a| a.name == name)
-            .map(|a| a.postures)
+        self.indexed(name).map(|a| a.postures)
     }
 
     /// The prop an action is made for, `None` for one made for the bare
     /// floor or an id not in the set.
     pub fn prop(&self, name: &str) -> Option<PropKind> {
-        self.actions.iter().find(|a| a.name == name)?.prop
+        self.indexed(name)?.prop
     }
 
     /// The actions with their postures, in the set's order.
@@ -596,7 +598,7 @@ impl ActionIndex {
         split_words(&lower).into_iter().find_map(|word| {
             let key = self.reader.stem(word);
             let lacking = self.reader.lexicon.lacking.get(&key)?;
-            let action = self.actions.iter().find(|a| a.name == lacking.action)?;
+            let action = self.indexed(&lacking.action)?;
             Some((word.to_string(), action.matched(0.0, false)))
         })
     }
