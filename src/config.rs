@@ -182,6 +182,21 @@ mod tests {
     }
 
     #[test]
+    fn the_humanoid_is_read_and_a_wrong_one_named() {
+        let c = Config::parse("[physics]\nhumanoid = \"light\"\n", Path::new("c.toml")).unwrap();
+        assert_eq!(c.physics.humanoid, crate::physics::Humanoid::Light);
+        assert_eq!(
+            Config::default().physics.humanoid,
+            crate::physics::Humanoid::Full
+        );
+        let err = Config::parse("[physics]\nhumanoid = \"thin\"\n", Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("c.toml:2: key `physics.humanoid`"), "{err}");
+        assert!(err.contains("full") && err.contains("light"), "{err}");
+    }
+
+    #[test]
     fn a_wrong_value_names_the_key_and_line() {
         let text = "# mine\n[export]\nbvh_units = \"cm\"\nfps = \"fast\"\n";
         let err = Config::parse(text, Path::new("/x/config.toml")).unwrap_err();

@@ -33,7 +33,7 @@ pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
         Command::Io(args) => io::run(args),
         Command::Library(a) => library::run(a),
         Command::Mpg(a) => mpg::run(global, a),
-        Command::Physics(a) => physics::run(a),
+        Command::Physics(a) => physics::run(global, a),
         Command::Semantic(a) => semantic::run(a),
         Command::Text(a) => text::run(a),
         Command::Tui(a) => tui::run(global, a),

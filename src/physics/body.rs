@@ -1,15 +1,21 @@
-//! The humanoid: one rigid body per SMPL-22 joint, sized and weighed like a
+//! The humanoid: a rigid body per SMPL-22 segment, sized and weighed like a
 //! 70 kg adult, joined by motorised impulse joints whose targets stay within
 //! anatomical limits, plus the kinematic anchor whose bounded spring is the
 //! assist on the pelvis.
 //!
 //! Body j has its origin at joint j and the joint's world rotation, so the
-//! relative rotation across the impulse joint to its parent is exactly the
-//! motion's local rotation of joint j, and body positions are joint positions.
+//! relative rotation across the impulse joint to its parent is the motion's
+//! local rotation of joint j, and body positions are joint positions. In the
+//! light humanoid the toes, the collars, the neck and the wrists (3 % of the
+//! mass) have no body of their own: they ride on their parent's, turned as
+//! the motion turns them, and the segments below them hang from the carrier
+//! at the place and turn those riding joints give them. Seven bodies fewer
+//! take a third of the joint rows out of the solver, where the time goes.
 
 use crate::motion::{JOINTS, Pose, Skeleton, global_transforms, joint};
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Body mass, kg.
 pub(crate) const BODY_MASS: f32 = 70.0;
@@ -55,6 +61,87 @@ const LIMITS: [[[f32; 2]; 3]; JOINTS] = {
     ]
 };
 
+/// The range of the head on the thorax in the light humanoid, where it
+/// turns through the riding neck: the neck's and its own together.
+const HEAD_ON_THORAX: [[f32; 2]; 3] = [[-2.0, 2.0], [-2.4, 2.4], [-1.6, 1.6]];
+
+/// Which segments of the humanoid have a rigid body of their own (the
+/// `[physics] humanoid` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Humanoid {
+    /// A body per SMPL-22 joint: 22 bodies.
+    #[default]
+    Full,
+    /// The toes, the collars, the neck and the wrists ride on their
+    /// parent's body: 15 bodies.
+    Light,
+}
+
+impl Humanoid {
+    /// The joint whose body carries each joint.
+    pub(crate) fn carriers(self) -> Carriers {
+        let mut carrier: [usize; JOINTS] = std::array::from_fn(|j| j);
+        if self == Humanoid::Light {
+            carrier[joint::L_FOOT] = joint::L_ANKLE;
+            carrier[joint::R_FOOT] = joint::R_ANKLE;
+            carrier[joint::NECK] = joint::SPINE3;
+            carrier[joint::L_COLLAR] = joint::SPINE3;
+            carrier[joint::R_COLLAR] = joint::SPINE3;
+            carrier[joint::L_WRIST] = joint::L_ELBOW;
+            carrier[joint::R_WRIST] = joint::R_ELBOW;
+        }
+        Carriers(carrier)
+    }
+
+    /// How many rigid bodies the humanoid has.
+    pub fn bodies(self) -> usize {
+        let carriers = self.carriers();
+        (0..JOINTS).filter(|&j| carriers.has_body(j)).count()
+    }
+}
+
+/// The joint whose body carries each joint: its own, or its parent's for a
+/// joint that rides on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Carriers([usize; JOINTS]);
+
+impl Carriers {
+    /// The joint whose body carries joint `j`.
+    pub fn of(&self, j: usize) -> usize {
+        self.0[j]
+    }
+
+    /// Whether joint `j` has a body of its own.
+    pub fn has_body(&self, j: usize) -> bool {
+        self.0[j] == j
+    }
+
+    /// Where the body of joint `j` hangs from its parent body, in that
+    /// body's frame, and the rotation of joint `j` relative to that body,
+    /// with the riding joint between them (if any) turned as `pose` turns
+    /// it. `None` for the pelvis.
+    pub fn attachment(&self, j: usize, pose: &Pose) -> Option<(Vec3, Quat)> {
+        let skel = Skeleton::smpl22();
+        let parent = skel.parent(j)?;
+        let off = skel.offsets;
+        Some(if self.has_body(parent) {
+            (off[j], pose[j])
+        } else {
+            (off[parent] + pose[parent] * off[j], pose[parent] * pose[j])
+        })
+    }
+
+    /// The anatomical range of joint `j` on its parent body, per axis.
+    pub fn limits(&self, j: usize) -> [[f32; 2]; 3] {
+        if j == joint::HEAD && !self.has_body(joint::NECK) {
+            HEAD_ON_THORAX
+        } else {
+            LIMITS[j]
+        }
+    }
+}
+
 /// The joints of the two legs: in single stance one leg carries the whole
 /// upper body, so their gains scale with that load too.
 const LEG: [usize; 6] = [
@@ -84,8 +171,12 @@ const GROUND_GROUP: Group = Group::GROUP_2;
 /// same code, and kept by every clone of the sets).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Handles {
+    /// The body that carries each joint.
     pub bodies: [RigidBodyHandle; JOINTS],
-    /// The joint to the parent, for every joint but the pelvis.
+    /// Which joint's body carries each joint.
+    pub carriers: Carriers,
+    /// The joint to the parent body, for every joint with a body but the
+    /// pelvis.
     pub joints: [Option<ImpulseJointHandle>; JOINTS],
     /// The kinematic body that follows the reference root pose.
     pub anchor: RigidBodyHandle,
@@ -216,6 +307,7 @@ pub(crate) fn build(
     friction: f32,
     gains: &[(f32, f32); JOINTS],
     assist: &Assist,
+    carriers: Carriers,
     root: Vec3,
     pose: &Pose,
 ) -> Built {
@@ -237,30 +329,38 @@ pub(crate) fn build(
     let (positions, rotations) = global_transforms(skel, root, pose);
     let mut body_handles = [RigidBodyHandle::invalid(); JOINTS];
     let mut joint_handles = [None; JOINTS];
-    for j in 0..JOINTS {
+    for j in (0..JOINTS).filter(|&j| carriers.has_body(j)) {
         let body = RigidBodyBuilder::dynamic()
             .pose(Pose3::from_parts(positions[j], rotations[j]))
             .additional_mass_properties(MassProperties::new(Vec3::ZERO, 0.0, Vec3::splat(ARMATURE)))
             .can_sleep(false);
         let h = bodies.insert(body);
-        colliders.insert_with_parent(
-            segment_shape(j)
-                .mass(MASS_FRACTION[j] * BODY_MASS)
-                .friction(friction)
-                // Self-contacts off: the joint limits keep limbs apart, and
-                // body-body pairs would only cost time.
-                .collision_groups(if touches_ground(j) {
-                    InteractionGroups::new(BODY_GROUP, GROUND_GROUP, InteractionTestMode::And)
-                } else {
-                    InteractionGroups::none()
-                }),
-            h,
-            &mut bodies,
-        );
+        // The body's own segment, and those of the joints riding on it where
+        // they lie at rest (they weigh too little for their turn to matter).
+        for k in (0..JOINTS).filter(|&k| carriers.of(k) == j) {
+            let mut segment = segment_shape(k);
+            if k != j {
+                segment.position.translation += skel.offsets[k];
+            }
+            colliders.insert_with_parent(
+                segment
+                    .mass(MASS_FRACTION[k] * BODY_MASS)
+                    .friction(friction)
+                    // Self-contacts off: the joint limits keep limbs apart,
+                    // and body-body pairs would only cost time.
+                    .collision_groups(if touches_ground(k) {
+                        InteractionGroups::new(BODY_GROUP, GROUND_GROUP, InteractionTestMode::And)
+                    } else {
+                        InteractionGroups::none()
+                    }),
+                h,
+                &mut bodies,
+            );
+        }
         body_handles[j] = h;
-        if let Some(p) = skel.parent(j) {
+        if let (Some(p), Some((anchor, _))) = (skel.parent(j), carriers.attachment(j, pose)) {
             let mut data = SphericalJointBuilder::new()
-                .local_anchor1(skel.offsets[j])
+                .local_anchor1(anchor)
                 .local_anchor2(Vector::ZERO)
                 .contacts_enabled(false)
                 .build();
@@ -269,15 +369,17 @@ pub(crate) fn build(
             // walk mean R 0.595 against 0.622 at 4 x 8; at 1 x 32 the walk
             // 0.790 against 0.718 but the Bandai clips 0.618 against 0.644)
             // for 9% more instructions, and rapier 0.36 batches joints in
-            // SIMD only in colours of 64 or more, which one 21-joint body
-            // never has.
+            // SIMD only in colours of 64 or more, which one body never has.
             let (kp, kd) = gains[j];
             for axis in ANGULAR {
                 data.set_motor_model(axis, MotorModel::ForceBased)
                     .set_motor(axis, 0.0, 0.0, kp, kd);
             }
-            joint_handles[j] = Some(joints.insert(body_handles[p], h, data, true));
+            joint_handles[j] = Some(joints.insert(body_handles[carriers.of(p)], h, data, true));
         }
+    }
+    for j in (0..JOINTS).filter(|&j| !carriers.has_body(j)) {
+        body_handles[j] = body_handles[carriers.of(j)];
     }
 
     let pelvis = body_handles[joint::PELVIS];
@@ -303,6 +405,7 @@ pub(crate) fn build(
         joints,
         handles: Handles {
             bodies: body_handles,
+            carriers,
             joints: joint_handles,
             anchor,
             assist,
@@ -319,16 +422,13 @@ pub(crate) const ANGULAR: [JointAxis; 3] = [JointAxis::AngX, JointAxis::AngY, Jo
 /// joint's present local rotation.
 pub(crate) fn drive_joint(
     joint: &mut GenericJoint,
-    j: usize,
+    limits: [[f32; 2]; 3],
     target: Quat,
     current: Quat,
     angvel: Vec3,
     (kp, kd): (f32, f32),
 ) {
-    let mut angles = limit_angles(target);
-    for (k, [lo, hi]) in LIMITS[j].into_iter().enumerate() {
-        angles[k] = angles[k].clamp(lo, hi);
-    }
+    let mut angles = angles_within(limits, target);
     // The motors measure each axis as 2 asin of the rotation's imaginary part
     // taken with w >= 0, which flips sign when a rotation passes half a turn
     // (arms swung overhead). Across that seam the target and the body read
@@ -364,6 +464,23 @@ pub(crate) fn rotation_vector(q: Quat) -> Vec3 {
     }
 }
 
+/// The local rotation `q` of riding joint `j` held within its anatomical
+/// range, as a motor would hold it.
+pub(crate) fn within_limits(j: usize, q: Quat) -> Quat {
+    let [x, y, z] = angles_within(LIMITS[j], q).map(|a| (0.5 * a).sin());
+    let w = (1.0 - x * x - y * y - z * z).max(0.0).sqrt();
+    Quat::from_xyzw(x, y, z, w).normalize()
+}
+
+/// The angles of `local` about each parent axis, each held within `limits`.
+fn angles_within(limits: [[f32; 2]; 3], local: Quat) -> [f32; 3] {
+    let mut angles = limit_angles(local);
+    for (angle, [lo, hi]) in angles.iter_mut().zip(limits) {
+        *angle = angle.clamp(lo, hi);
+    }
+    angles
+}
+
 /// A local rotation's angle about each parent axis, as `LIMITS` measures
 /// them: 2 asin of the quaternion's imaginary part.
 fn limit_angles(local: Quat) -> [f32; 3] {
@@ -382,6 +499,41 @@ mod tests {
         let carried = carried_mass();
         assert!((carried[joint::PELVIS] - BODY_MASS).abs() < 1e-3);
         assert!(carried[joint::L_HIP] > carried[joint::L_SHOULDER] * 10.0);
+    }
+
+    #[test]
+    fn riding_joints_hang_their_children_where_the_pose_puts_them() {
+        assert_eq!(Humanoid::Full.bodies(), JOINTS);
+        assert_eq!(Humanoid::Light.bodies(), 15);
+        let light = Humanoid::Light.carriers();
+        let skel = Skeleton::smpl22();
+        let mut pose = [Quat::IDENTITY; JOINTS];
+        pose[joint::L_COLLAR] = Quat::from_rotation_z(0.3);
+        pose[joint::L_SHOULDER] = Quat::from_rotation_x(0.5);
+        let (pos, rot) = global_transforms(skel, Vec3::ZERO, &pose);
+        let (anchor, relative) = light.attachment(joint::L_SHOULDER, &pose).unwrap();
+        let thorax = (pos[joint::SPINE3], rot[joint::SPINE3]);
+        assert!((thorax.0 + thorax.1 * anchor).distance(pos[joint::L_SHOULDER]) < 1e-5);
+        assert!((thorax.1 * relative).angle_between(rot[joint::L_SHOULDER]) < 1e-4);
+        // A joint whose parent has a body hangs at its offset.
+        assert_eq!(
+            light.attachment(joint::L_ELBOW, &pose),
+            Some((skel.offsets[joint::L_ELBOW], pose[joint::L_ELBOW]))
+        );
+        // In the full humanoid every joint hangs at its offset, and the head
+        // keeps the neck's range.
+        let full = Humanoid::Full.carriers();
+        assert_eq!(
+            full.attachment(joint::L_SHOULDER, &pose),
+            Some((skel.offsets[joint::L_SHOULDER], pose[joint::L_SHOULDER]))
+        );
+        assert_eq!(full.limits(joint::HEAD), LIMITS[joint::NECK]);
+        assert_eq!(light.limits(joint::HEAD), HEAD_ON_THORAX);
+        // A riding collar turned past its range is held at the limit.
+        let held = within_limits(joint::L_COLLAR, Quat::from_rotation_z(1.0));
+        assert!((limit_angles(held)[2] - 0.6).abs() < 1e-4, "{held}");
+        let inside = Quat::from_rotation_y(0.2);
+        assert!(within_limits(joint::L_COLLAR, inside).angle_between(inside) < 1e-4);
     }
 
     #[test]

@@ -17,6 +17,7 @@ pub mod props;
 mod reward;
 mod sim;
 
+pub use body::Humanoid;
 pub use metrics::{KinematicMetrics, kinematic_metrics, kinematic_metrics_on, skate_ratio};
 pub use projection::Projection;
 pub use reward::{r_phy, token_rewards};
@@ -28,6 +29,10 @@ pub use sim::{Rollout, RolloutRejected, SimState, Simulator, roll_candidates};
 pub struct PhysicsSettings {
     /// Coulomb friction of the ground (and of the body against it).
     pub friction: f32,
+    /// Which segments have a rigid body of their own: "full" (22 bodies) or
+    /// "light" (15: the toes, collars, neck and wrists ride on their parent's
+    /// body, and the joint solver has a third fewer rows).
+    pub humanoid: Humanoid,
     /// Solver substeps per reference frame (rapier solver iterations; each
     /// one integrates), so the step rate is fps x substeps.
     pub substeps: usize,
@@ -69,6 +74,7 @@ impl Default for PhysicsSettings {
     fn default() -> Self {
         PhysicsSettings {
             friction: 0.9,
+            humanoid: Humanoid::Full,
             // 3 x 4 would take 0.61 of the instructions per frame and, with
             // the balance feedback, track the walks better, but standing
             // then settles below R_phy 0.95 (mean R 0.952; 0.971 here).

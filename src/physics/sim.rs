@@ -3,7 +3,7 @@
 
 use super::PhysicsSettings;
 use super::balance;
-use super::body::{self, ANGULAR, Assist, BODY_MASS, Handles, LINEAR, rotation_vector};
+use super::body::{self, ANGULAR, Assist, BODY_MASS, Carriers, Handles, LINEAR, rotation_vector};
 use super::reward::{TrackingError, frame_reward};
 use crate::motion::{JOINTS, Motion, Pose, Skeleton, global_transforms, joint};
 use glam::{Quat, Vec3};
@@ -102,6 +102,9 @@ pub struct SimState {
     broad_phase: BroadPhaseBvh,
     narrow_phase: NarrowPhase,
     handles: Handles,
+    /// The local rotations the joints without a body of their own (see
+    /// `body::Humanoid`) were last turned to; the other entries are unused.
+    riding: Pose,
     /// Frames in a row the pelvis has been tipped beyond `FALL_TILT` from
     /// the reference, carried across rollouts so a fall is seen whether the
     /// body is stepped one frame at a time or a whole step at once.
@@ -133,7 +136,7 @@ impl SimState {
         let skel = Skeleton::smpl22();
         let (p0, r0) = global_transforms(skel, before.0, before.1);
         let (p1, r1) = global_transforms(skel, now.0, now.1);
-        for j in 0..JOINTS {
+        for j in (0..JOINTS).filter(|&j| self.handles.carriers.has_body(j)) {
             let linvel = (p1[j] - p0[j]) / dt;
             let angvel = rotation_vector(r1[j] * r0[j].inverse()) / dt;
             if let Some(b) = self.bodies.get_mut(self.handles.bodies[j])
@@ -165,13 +168,23 @@ impl SimState {
         &self.bodies[self.handles.bodies[j]]
     }
 
+    /// Every joint's world position and rotation: a body's own, or for a
+    /// riding joint its carrier's turned by the riding rotation.
     fn world_transforms(&self) -> ([Vec3; JOINTS], [Quat; JOINTS]) {
+        let skel = Skeleton::smpl22();
         let mut pos = [Vec3::ZERO; JOINTS];
         let mut rot = [Quat::IDENTITY; JOINTS];
+        // Parents come before their children.
         for j in 0..JOINTS {
             let b = self.body(j);
-            pos[j] = b.translation();
-            rot[j] = *b.rotation();
+            let carrier = self.handles.carriers.of(j);
+            if carrier == j {
+                pos[j] = b.translation();
+                rot[j] = *b.rotation();
+            } else {
+                pos[j] = pos[carrier] + rot[carrier] * skel.offsets[j];
+                rot[j] = rot[carrier] * self.riding[j];
+            }
         }
         (pos, rot)
     }
@@ -269,6 +282,7 @@ impl Simulator {
             self.settings.friction,
             &self.gains,
             &self.assist,
+            self.settings.humanoid.carriers(),
             root,
             &pose,
         );
@@ -277,6 +291,7 @@ impl Simulator {
             colliders: built.colliders,
             joints: built.joints,
             handles: built.handles,
+            riding: pose,
             islands: IslandManager::new(),
             broad_phase: BroadPhaseBvh::default(),
             narrow_phase: NarrowPhase::new(),
@@ -431,19 +446,37 @@ impl Simulator {
             },
             &mut local,
         );
-        for (j, &now) in current.iter().enumerate().skip(1) {
+        let carriers = state.handles.carriers;
+        for j in (0..JOINTS).filter(|&j| !carriers.has_body(j)) {
+            local[j] = body::within_limits(j, local[j]);
+            state.riding[j] = local[j];
+        }
+        for j in 1..JOINTS {
             let Some(h) = state.handles.joints[j] else {
+                continue;
+            };
+            let (Some((anchor, target)), Some((_, now))) = (
+                carriers.attachment(j, &local),
+                carriers.attachment(j, &current),
+            ) else {
                 continue;
             };
             let Some(link) = state.joints.get_mut(h, false) else {
                 continue;
             };
+            // Below a riding joint the body hangs where that joint's turn
+            // puts it; elsewhere the anchor is the fixed bone offset.
+            if let Some(parent) = Skeleton::smpl22().parent(j)
+                && !carriers.has_body(parent)
+            {
+                link.data.set_local_anchor1(anchor);
+            }
             body::drive_joint(
                 &mut link.data,
-                j,
-                local[j],
+                carriers.limits(j),
+                target,
                 now,
-                targets.local_angvel(i, j),
+                targets.local_angvel(i, j, &carriers),
                 self.gains[j],
             );
         }
@@ -607,14 +640,30 @@ impl Reference {
         })
     }
 
-    /// Angular velocity of joint `j` relative to its parent at frame `i`,
-    /// in the parent's frame (the axes rapier's motors act on).
-    fn local_angvel(&self, i: usize, j: usize) -> Vec3 {
-        if self.local.len() < 2 || !self.motor_feed_forward {
+    /// Angular velocity of joint `j` relative to its parent joint at frame
+    /// `i`, in the parent's frame.
+    fn joint_rate(&self, i: usize, j: usize) -> Vec3 {
+        if self.local.len() < 2 {
             return Vec3::ZERO;
         }
         let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };
         rotation_vector(self.local[b][j] * self.local[a][j].inverse()) * self.fps
+    }
+
+    /// Angular velocity of joint `j`'s body relative to its parent body at
+    /// frame `i`, in the parent's frame (the axes rapier's motors act on).
+    fn local_angvel(&self, i: usize, j: usize, carriers: &Carriers) -> Vec3 {
+        if self.local.len() < 2 || !self.motor_feed_forward {
+            return Vec3::ZERO;
+        }
+        let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };
+        match (
+            carriers.attachment(j, &self.local[a]),
+            carriers.attachment(j, &self.local[b]),
+        ) {
+            (Some((_, from)), Some((_, to))) => rotation_vector(to * from.inverse()) * self.fps,
+            _ => Vec3::ZERO,
+        }
     }
 }
 
@@ -630,18 +679,14 @@ fn pelvis_tilt(state: &SimState, targets: &Reference, i: usize) -> f32 {
 /// pelvis's horizontal offset taken out); infinite once that offset passes
 /// `MAX_PLAYBACK_LAG`.
 fn playback_distance(state: &SimState, targets: &Reference, i: usize) -> f32 {
-    let lag = state.body(joint::PELVIS).translation() - targets.pos[i][joint::PELVIS];
+    let (pos, _) = state.world_transforms();
+    let lag = pos[joint::PELVIS] - targets.pos[i][joint::PELVIS];
     let lag = Vec3::new(lag.x, 0.0, lag.z);
     if lag.length() > MAX_PLAYBACK_LAG {
         return f32::INFINITY;
     }
     (0..JOINTS)
-        .map(|j| {
-            state
-                .body(j)
-                .translation()
-                .distance(targets.pos[i][j] + lag)
-        })
+        .map(|j| pos[j].distance(targets.pos[i][j] + lag))
         .sum::<f32>()
         / JOINTS as f32
 }
@@ -650,16 +695,24 @@ fn playback_distance(state: &SimState, targets: &Reference, i: usize) -> f32 {
 /// simulation has produced non-finite or absurd numbers.
 fn measure(state: &SimState, targets: &Reference, i: usize) -> Option<TrackingError> {
     let mut e = TrackingError::default();
+    let (pos, rot) = state.world_transforms();
     for j in 0..JOINTS {
+        // A riding joint moves with its carrier and turns on it as the
+        // reference turns it.
         let b = state.body(j);
-        let p = b.translation();
+        let p = pos[j];
         let v = b.velocity_at_point(p);
-        let w = b.angvel();
+        let carrier = state.handles.carriers.of(j);
+        let w = if carrier == j {
+            b.angvel()
+        } else {
+            b.angvel() + rot[carrier] * targets.joint_rate(i, j)
+        };
         if !(p.is_finite() && v.is_finite() && w.is_finite()) || v.length() > DIVERGED_SPEED {
             return None;
         }
         e.pos += p.distance(targets.pos[i][j]);
-        e.rot += b.rotation().angle_between(targets.rot[i][j]);
+        e.rot += rot[j].angle_between(targets.rot[i][j]);
         e.vel += v.distance(targets.vel[i][j]);
         e.angvel += w.distance(targets.angvel[i][j]);
     }

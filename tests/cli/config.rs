@@ -56,3 +56,29 @@ fn a_broken_settings_file_is_an_error_naming_key_and_line() {
     assert!(err.contains("mine.toml:3: key `export.bvh_units`"), "{err}");
     assert!(err.contains("inches"), "{err}");
 }
+
+/// `bench physics` steps the humanoid the settings file describes, and its
+/// flags go over the file.
+#[test]
+fn bench_physics_runs_the_settings_files_humanoid() {
+    let home = crate::common::temp_home();
+    let file = home.path().join("light.toml");
+    std::fs::write(&file, "[physics]\nhumanoid = \"light\"\nsubsteps = 3\n").unwrap();
+    let file = file.to_str().unwrap();
+    let first_figure = |args: &[&str]| -> serde_json::Value {
+        let out = crate::common::ok(icmpg(home.path(), args));
+        let line = stdout(&out).lines().next().unwrap_or_default().to_string();
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("{line}: {e}"))
+    };
+    let bench = ["bench", "physics", "--repeats", "1", "--json"];
+    let full = first_figure(&bench);
+    let light = first_figure(&[&["--config", file][..], &bench].concat());
+    let flagged =
+        first_figure(&[&["--config", file][..], &bench, &["--humanoid", "full"]].concat());
+    let shape = |f: &serde_json::Value| (f["bodies"].as_u64(), f["step_hz"].as_f64());
+    assert_eq!(shape(&full), (Some(22), Some(120.0)), "{full}");
+    assert_eq!(shape(&light), (Some(15), Some(90.0)), "{light}");
+    assert_eq!(shape(&flagged), (Some(22), Some(90.0)), "{flagged}");
+    assert_ne!(full["mean_reward"], light["mean_reward"]);
+    assert_eq!(light["fell"], false);
+}

@@ -6,7 +6,7 @@
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::library::Library;
 use icmpg::motion::{FOOT_JOINTS, Motion, Skeleton, TOOL_FPS};
-use icmpg::physics::{PhysicsSettings, Simulator};
+use icmpg::physics::{Humanoid, PhysicsSettings, Simulator};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -90,7 +90,11 @@ struct Family {
 /// Tracks every BVH clip of `dir` and prints mean R and assist share (and its
 /// force part) per family (the file name up to its style and take, e.g. `walk-back`); returns
 /// the grounded clips tracked and the names of those that fell.
-fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>) {
+fn track_dir(
+    dir: &Path,
+    settings: &PhysicsSettings,
+    family: impl Fn(&str) -> String,
+) -> (usize, Vec<String>) {
     let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -99,7 +103,7 @@ fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>
         Err(e) => panic!("{}: {e}", dir.display()),
     };
     files.sort();
-    let sim = Simulator::new(&PhysicsSettings::default());
+    let sim = Simulator::new(settings);
     let mut families: BTreeMap<String, Family> = BTreeMap::new();
     let mut grounded = 0;
     let mut falls = Vec::new();
@@ -141,20 +145,37 @@ fn track_dir(dir: &Path, family: impl Fn(&str) -> String) -> (usize, Vec<String>
     (grounded, falls)
 }
 
+/// The family of a clip of ../shared/mocap/bvh:
+/// bandai1_walk-back_normal_001.bvh -> walk-back; cmu_131_03_start_hop_stop -> cmu.
+fn real_family(name: &str) -> String {
+    let mut parts = name.split('_');
+    match (parts.next(), parts.next()) {
+        (Some("cmu"), _) => "cmu".to_string(),
+        (_, Some(action)) => action.to_string(),
+        _ => name.to_string(),
+    }
+}
+
+/// The family of a Bandai clip: walk-back_normal_001.bvh -> walk-back.
+fn bandai_family(name: &str) -> String {
+    name.split('_').next().unwrap_or(name).to_string()
+}
+
+/// `[physics] humanoid = "light"` at the substeps it is meant for.
+fn light() -> PhysicsSettings {
+    PhysicsSettings {
+        humanoid: Humanoid::Light,
+        substeps: 3,
+        ..PhysicsSettings::default()
+    }
+}
+
 #[test]
 fn every_grounded_real_clip_tracks_without_falling() {
     let Some(dir) = crate::common::mocap("bvh") else {
         return;
     };
-    let (grounded, falls) = track_dir(&dir, |name| {
-        // bandai1_walk-back_normal_001.bvh -> walk-back; cmu_131_03_start_hop_stop -> cmu
-        let mut parts = name.split('_');
-        match (parts.next(), parts.next()) {
-            (Some("cmu"), _) => "cmu".to_string(),
-            (_, Some(action)) => action.to_string(),
-            _ => name.to_string(),
-        }
-    });
+    let (grounded, falls) = track_dir(&dir, &PhysicsSettings::default(), real_family);
     assert!(grounded >= 5, "only {grounded} grounded clips found");
     assert!(falls.is_empty(), "fell while tracking: {falls:?}");
 }
@@ -164,14 +185,35 @@ fn every_grounded_bandai_clip_tracks_without_falling() {
     let Some(dir) = crate::common::mocap("bandai1") else {
         return;
     };
-    let (grounded, falls) = track_dir(&dir, |name| {
-        name.split('_').next().unwrap_or(name).to_string()
-    });
+    let (grounded, falls) = track_dir(&dir, &PhysicsSettings::default(), bandai_family);
     assert!(grounded >= 100, "only {grounded} grounded clips found");
     assert!(
         falls.is_empty(),
         "{} of {grounded} fell while tracking: {falls:?}",
         falls.len()
+    );
+}
+
+/// The light humanoid (the toes, collars, neck and wrists riding on their
+/// parents' bodies) at 3 substeps tracks all the real clips the full one does.
+#[test]
+fn every_grounded_real_clip_tracks_without_falling_on_the_light_humanoid() {
+    let (Some(real), Some(bandai)) = (crate::common::mocap("bvh"), crate::common::mocap("bandai1"))
+    else {
+        return;
+    };
+    let (real_grounded, mut falls) = track_dir(&real, &light(), real_family);
+    let (bandai_grounded, bandai_falls) = track_dir(&bandai, &light(), bandai_family);
+    falls.extend(bandai_falls);
+    assert!(
+        real_grounded >= 5 && bandai_grounded >= 100,
+        "only {real_grounded} + {bandai_grounded} grounded clips found"
+    );
+    assert!(
+        falls.is_empty(),
+        "{} of {} fell while tracking: {falls:?}",
+        falls.len(),
+        real_grounded + bandai_grounded
     );
 }
 

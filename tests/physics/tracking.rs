@@ -4,7 +4,7 @@
 use glam::{Quat, Vec3};
 use icmpg::motion::{Motion, joint};
 use icmpg::physics::{
-    PhysicsSettings, Rollout, Simulator, gait, kinematic_metrics, r_phy, token_rewards,
+    Humanoid, PhysicsSettings, Rollout, Simulator, gait, kinematic_metrics, r_phy, token_rewards,
 };
 use icmpg::tokens::FRAMES_PER_TOKEN;
 
@@ -321,4 +321,46 @@ fn a_played_back_body_running_behind_a_sprint_has_not_fallen() {
         }
     }
     assert!(behind > 0, "no sprint left the body behind and running on");
+}
+
+/// `[physics] humanoid = "light"`: the wrists (and the toes, collars and
+/// neck) ride on their parents' bodies, turned exactly as the reference turns
+/// them, and the walk tracks as well as on the full humanoid.
+#[test]
+fn the_light_humanoid_tracks_the_walk_turning_its_riding_joints_as_the_walk_does() {
+    let walk = gait::reference_walk(4.0);
+    let full = roll(&Simulator::new(&PhysicsSettings::default()), &walk);
+    let light = roll(
+        &Simulator::new(&PhysicsSettings {
+            humanoid: Humanoid::Light,
+            substeps: 3,
+            ..PhysicsSettings::default()
+        }),
+        &walk,
+    );
+    eprintln!(
+        "walk: mean R full {:.3}, light {:.3}",
+        mean(&full.rewards),
+        mean(&light.rewards)
+    );
+    assert!(!full.fell && !light.fell);
+    assert!(
+        mean(&light.rewards) > mean(&full.rewards) - 0.03,
+        "light {} against full {}",
+        mean(&light.rewards),
+        mean(&full.rewards)
+    );
+    let wrist_error = |r: &Rollout| {
+        let frames = r.simulated.rotations.iter().zip(&walk.rotations);
+        frames
+            .map(|(sim, reference)| sim[joint::L_WRIST].angle_between(reference[joint::L_WRIST]))
+            .fold(0.0, f32::max)
+    };
+    let (on_full, on_light) = (wrist_error(&full), wrist_error(&light));
+    eprintln!("largest wrist error: full {on_full:.4} rad, light {on_light:.4} rad");
+    assert!(on_light < 1e-3, "a riding wrist turned {on_light} rad off");
+    assert!(
+        on_full > on_light,
+        "the full humanoid's wrist is a body the motor drives"
+    );
 }

@@ -1,8 +1,11 @@
 //! `icmpg bench physics`: how much faster than real time the humanoid tracks a
-//! fixed 10-second walk, on one thread and then on every core.
+//! fixed 10-second walk, on one thread and then on every core, with the
+//! settings file's `[physics]` and the flags over them.
 
+use crate::cli::GlobalArgs;
 use anyhow::{Context, bail};
-use icmpg::physics::{PhysicsSettings, Simulator, gait, roll_candidates};
+use icmpg::config::Config;
+use icmpg::physics::{Humanoid, PhysicsSettings, Simulator, gait, roll_candidates};
 use serde::Serialize;
 use std::io::Write;
 use std::time::Instant;
@@ -27,6 +30,17 @@ pub struct Args {
     /// Balance feedback gain, 0 for none (default: the settings' value).
     #[arg(long)]
     pub balance: Option<f32>,
+    /// The humanoid: full (22 bodies) or light (15; default: the settings' value).
+    #[arg(long, value_parser = parse_humanoid)]
+    pub humanoid: Option<Humanoid>,
+}
+
+fn parse_humanoid(name: &str) -> Result<Humanoid, String> {
+    match name {
+        "full" => Ok(Humanoid::Full),
+        "light" => Ok(Humanoid::Light),
+        _ => Err(format!("unknown humanoid `{name}`: full or light")),
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -44,13 +58,16 @@ struct Figure {
     fell: bool,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let defaults = PhysicsSettings::default();
+pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
+    let file = Config::load(global.config.as_deref())
+        .context("loading the settings file")?
+        .physics;
     let settings = PhysicsSettings {
-        substeps: args.substeps.unwrap_or(defaults.substeps),
-        solver_iterations: args.solver_iterations.unwrap_or(defaults.solver_iterations),
-        balance: args.balance.unwrap_or(defaults.balance),
-        ..defaults
+        substeps: args.substeps.unwrap_or(file.substeps),
+        solver_iterations: args.solver_iterations.unwrap_or(file.solver_iterations),
+        balance: args.balance.unwrap_or(file.balance),
+        humanoid: args.humanoid.unwrap_or(file.humanoid),
+        ..file
     };
     let sim = Simulator::new(&settings);
     let walk = gait::reference_walk(WALK_SECONDS);
@@ -83,7 +100,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let figure = Figure {
             realtime_factor: f64::from(walk.duration()) * threads as f64 / median,
             threads,
-            bodies: icmpg::motion::JOINTS,
+            bodies: settings.humanoid.bodies(),
             step_hz: walk.fps * settings.substeps as f32,
             mean_reward: rollout.rewards.iter().sum::<f32>() / rollout.rewards.len().max(1) as f32,
             assist_share: rollout.assist.iter().sum::<f32>() / rollout.assist.len().max(1) as f32,
