@@ -1,7 +1,9 @@
 //! The physical reward R_phy: a rapier3d humanoid tracks every candidate.
 //!
-//! The humanoid (`body`) has one rigid body per SMPL-22 joint, joined by
-//! impulse joints whose position motors track the reference local rotations.
+//! The humanoid (`body`) has one rigid body per SMPL-22 joint (or 15 for the
+//! light humanoid, whose toes, collars, neck and wrists ride on their
+//! parents), joined by impulse joints whose position motors track the
+//! reference local rotations.
 //! The pelvis is not actuated: a bounded assist wrench pulls it toward the
 //! reference root pose and is charged in the reward (`sim`). Per-frame rewards
 //! follow PHC's imitation reward (`reward`), and the candidates of one step
