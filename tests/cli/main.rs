@@ -7,5 +7,6 @@ mod config;
 mod eval;
 mod generate;
 mod log;
+mod output;
 mod props;
 mod resume_kill;
