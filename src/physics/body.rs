@@ -6,7 +6,7 @@
 //! Body j has its origin at joint j and the joint's world rotation, so the
 //! relative rotation across the impulse joint to its parent is the motion's
 //! local rotation of joint j, and body positions are joint positions. In the
-//! light humanoid the toes, the collars, the neck and the wrists (3 % of the
+//! light humanoid the toes, the collars, the neck and the wrists (6 % of the
 //! mass) have no body of their own: they ride on their parent's, turned as
 //! the motion turns them, and the segments below them hang from the carrier
 //! at the place and turn those riding joints give them. Seven bodies fewer
