@@ -170,7 +170,7 @@ impl SimState {
 
     /// Every joint's world position and rotation: a body's own, or for a
     /// riding joint its carrier's turned by the riding rotation.
-    fn world_transforms(&self) -> ([Vec3; JOINTS], [Quat; JOINTS]) {
+    fn world_transforms(&self) -> WorldTransforms {
         let skel = Skeleton::smpl22();
         let mut pos = [Vec3::ZERO; JOINTS];
         let mut rot = [Quat::IDENTITY; JOINTS];
@@ -191,6 +191,9 @@ impl SimState {
 }
 
 /// Local joint rotations from world ones.
+/// Every joint's world position and rotation, as the body has them.
+type WorldTransforms = ([Vec3; JOINTS], [Quat; JOINTS]);
+
 fn local_rotations(rot: &[Quat; JOINTS]) -> Pose {
     let skel = Skeleton::smpl22();
     std::array::from_fn(|j| match skel.parent(j) {
@@ -350,8 +353,11 @@ impl Simulator {
             rotations: Vec::with_capacity(n),
         };
         let mut fell = false;
+        // Read once a frame: the joints are driven from where the last step
+        // left the body, which is what that frame measured.
+        let mut world = state.world_transforms();
         for (k, i) in (first..first + n).enumerate() {
-            self.drive_joints(&mut state, &targets, i);
+            self.drive_joints(&mut state, &world, &targets, i);
             move_anchor(&mut state, &targets, i);
             pipeline.step(
                 gravity,
@@ -371,11 +377,11 @@ impl Simulator {
             let (force, torque) = measured_assist(&state, &params);
             assist.push(force + torque);
             assist_force.push(force);
-            let error =
-                measure(&state, &targets, i).ok_or(RolloutRejected::Diverged { frame: i })?;
-            let (root, pose) = state.pose();
-            simulated.root.push(root);
-            simulated.rotations.push(pose);
+            world = state.world_transforms();
+            let error = measure(&state, &world, &targets, i)
+                .ok_or(RolloutRejected::Diverged { frame: i })?;
+            simulated.root.push(world.0[joint::PELVIS]);
+            simulated.rotations.push(local_rotations(&world.1));
             if pelvis_tilt(&state, &targets, i) > FALL_TILT {
                 state.tipped_frames += 1;
             } else {
@@ -383,7 +389,7 @@ impl Simulator {
             }
             let off = match tracking {
                 Tracking::Rollout => error.pos,
-                Tracking::Playback => playback_distance(&state, &targets, i),
+                Tracking::Playback => playback_distance(&world.0, &targets, i),
             };
             if off > self.settings.fall_distance
                 || state.tipped_frames as f32 >= FALL_TILT_SECONDS * fps
@@ -424,18 +430,21 @@ impl Simulator {
     }
 
     /// Sets every joint motor to the reference local rotation of frame `i`,
-    /// with the reference's joint velocity as feed-forward.
-    fn drive_joints(&self, state: &mut SimState, targets: &Reference, i: usize) {
-        let (pos, rot) = state.world_transforms();
-        let current = local_rotations(&rot);
+    /// with the reference's joint velocity as feed-forward, for the body's
+    /// joints at `pos` and `rot`.
+    fn drive_joints(
+        &self,
+        state: &mut SimState,
+        (pos, rot): &WorldTransforms,
+        targets: &Reference,
+        i: usize,
+    ) {
+        let current = local_rotations(rot);
         let mut local = targets.local[i];
         balance::balanced_targets(
             self.settings.balance,
             self.settings.swing_clearance,
-            &balance::Frame {
-                pos: &pos,
-                rot: &rot,
-            },
+            &balance::Frame { pos, rot },
             &balance::Frame {
                 pos: &targets.pos[i],
                 rot: &targets.rot[i],
@@ -640,30 +649,32 @@ impl Reference {
         })
     }
 
-    /// Angular velocity of joint `j` relative to its parent joint at frame
-    /// `i`, in the parent's frame.
-    fn joint_rate(&self, i: usize, j: usize) -> Vec3 {
+    /// Angular velocity at frame `i` of the relative rotation `turn` takes
+    /// from a pose of the reference, in the frame it is relative to.
+    fn rate_of(&self, i: usize, turn: impl Fn(&Pose) -> Option<Quat>) -> Vec3 {
         if self.local.len() < 2 {
             return Vec3::ZERO;
         }
         let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };
-        rotation_vector(self.local[b][j] * self.local[a][j].inverse()) * self.fps
+        match (turn(&self.local[a]), turn(&self.local[b])) {
+            (Some(from), Some(to)) => rotation_vector(to * from.inverse()) * self.fps,
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// Angular velocity of joint `j` relative to its parent joint at frame
+    /// `i`, in the parent's frame.
+    fn joint_rate(&self, i: usize, j: usize) -> Vec3 {
+        self.rate_of(i, |pose| Some(pose[j]))
     }
 
     /// Angular velocity of joint `j`'s body relative to its parent body at
     /// frame `i`, in the parent's frame (the axes rapier's motors act on).
     fn local_angvel(&self, i: usize, j: usize, carriers: &Carriers) -> Vec3 {
-        if self.local.len() < 2 || !self.motor_feed_forward {
+        if !self.motor_feed_forward {
             return Vec3::ZERO;
         }
-        let (a, b) = if i == 0 { (0, 1) } else { (i - 1, i) };
-        match (
-            carriers.attachment(j, &self.local[a]),
-            carriers.attachment(j, &self.local[b]),
-        ) {
-            (Some((_, from)), Some((_, to))) => rotation_vector(to * from.inverse()) * self.fps,
-            _ => Vec3::ZERO,
-        }
+        self.rate_of(i, |pose| carriers.attachment(j, pose).map(|(_, turn)| turn))
     }
 }
 
@@ -678,8 +689,7 @@ fn pelvis_tilt(state: &SimState, targets: &Reference, i: usize) -> f32 {
 /// with the reference moved to the body's place over the floor (its
 /// pelvis's horizontal offset taken out); infinite once that offset passes
 /// `MAX_PLAYBACK_LAG`.
-fn playback_distance(state: &SimState, targets: &Reference, i: usize) -> f32 {
-    let (pos, _) = state.world_transforms();
+fn playback_distance(pos: &[Vec3; JOINTS], targets: &Reference, i: usize) -> f32 {
     let lag = pos[joint::PELVIS] - targets.pos[i][joint::PELVIS];
     let lag = Vec3::new(lag.x, 0.0, lag.z);
     if lag.length() > MAX_PLAYBACK_LAG {
@@ -691,11 +701,16 @@ fn playback_distance(state: &SimState, targets: &Reference, i: usize) -> f32 {
         / JOINTS as f32
 }
 
-/// Tracking error of the simulated body against frame `i`; `None` when the
-/// simulation has produced non-finite or absurd numbers.
-fn measure(state: &SimState, targets: &Reference, i: usize) -> Option<TrackingError> {
+/// Tracking error of the simulated body, its joints at `pos` and `rot`,
+/// against frame `i`; `None` when the simulation has produced non-finite or absurd
+/// numbers.
+fn measure(
+    state: &SimState,
+    (pos, rot): &WorldTransforms,
+    targets: &Reference,
+    i: usize,
+) -> Option<TrackingError> {
     let mut e = TrackingError::default();
-    let (pos, rot) = state.world_transforms();
     for j in 0..JOINTS {
         // A riding joint moves with its carrier and turns on it as the
         // reference turns it.
