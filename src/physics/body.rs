@@ -67,7 +67,7 @@ const HEAD_ON_THORAX: [[f32; 2]; 3] = [[-2.0, 2.0], [-2.4, 2.4], [-1.6, 1.6]];
 
 /// Which segments of the humanoid have a rigid body of their own (the
 /// `[physics] humanoid` setting).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Humanoid {
     /// A body per SMPL-22 joint: 22 bodies.

@@ -9,7 +9,7 @@ mod props;
 mod tracking;
 
 use icmpg::motion::Motion;
-use icmpg::physics::{Rollout, Simulator};
+use icmpg::physics::{Humanoid, PhysicsSettings, Rollout, Simulator};
 
 /// `m` tracked from its own first frame; a rejected rollout fails the test.
 fn roll(sim: &Simulator, m: &Motion) -> Rollout {
@@ -22,4 +22,13 @@ fn roll(sim: &Simulator, m: &Motion) -> Rollout {
 
 fn mean(v: &[f32]) -> f32 {
     v.iter().sum::<f32>() / v.len().max(1) as f32
+}
+
+/// `[physics] humanoid = "light"` at the substeps it is meant for.
+fn light() -> PhysicsSettings {
+    PhysicsSettings {
+        humanoid: Humanoid::Light,
+        substeps: 3,
+        ..PhysicsSettings::default()
+    }
 }

@@ -6,9 +6,11 @@
 use icmpg::io::bvh::{BvhReadOptions, read_bvh};
 use icmpg::library::Library;
 use icmpg::motion::{FOOT_JOINTS, Motion, Skeleton, TOOL_FPS};
-use icmpg::physics::{Humanoid, PhysicsSettings, Simulator};
+use icmpg::physics::{PhysicsSettings, Simulator};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+use crate::light;
 
 /// A foot joint this close to its resting height counts as on the ground here:
 /// looser than the metrics' contact so shuffling and toe rolls count.
@@ -159,15 +161,6 @@ fn real_family(name: &str) -> String {
 /// The family of a Bandai clip: walk-back_normal_001.bvh -> walk-back.
 fn bandai_family(name: &str) -> String {
     name.split('_').next().unwrap_or(name).to_string()
-}
-
-/// `[physics] humanoid = "light"` at the substeps it is meant for.
-fn light() -> PhysicsSettings {
-    PhysicsSettings {
-        humanoid: Humanoid::Light,
-        substeps: 3,
-        ..PhysicsSettings::default()
-    }
 }
 
 #[test]

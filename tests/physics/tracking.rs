@@ -4,11 +4,11 @@
 use glam::{Quat, Vec3};
 use icmpg::motion::{Motion, joint};
 use icmpg::physics::{
-    Humanoid, PhysicsSettings, Rollout, Simulator, gait, kinematic_metrics, r_phy, token_rewards,
+    PhysicsSettings, Rollout, Simulator, gait, kinematic_metrics, r_phy, token_rewards,
 };
 use icmpg::tokens::FRAMES_PER_TOKEN;
 
-use crate::{mean, roll};
+use crate::{light, mean, roll};
 
 const GAMMA: f32 = 0.95;
 
@@ -330,14 +330,7 @@ fn a_played_back_body_running_behind_a_sprint_has_not_fallen() {
 fn the_light_humanoid_tracks_the_walk_turning_its_riding_joints_as_the_walk_does() {
     let walk = gait::reference_walk(4.0);
     let full = roll(&Simulator::new(&PhysicsSettings::default()), &walk);
-    let light = roll(
-        &Simulator::new(&PhysicsSettings {
-            humanoid: Humanoid::Light,
-            substeps: 3,
-            ..PhysicsSettings::default()
-        }),
-        &walk,
-    );
+    let light = roll(&Simulator::new(&light()), &walk);
     eprintln!(
         "walk: mean R full {:.3}, light {:.3}",
         mean(&full.rewards),

@@ -31,16 +31,8 @@ pub struct Args {
     #[arg(long)]
     pub balance: Option<f32>,
     /// The humanoid: full (22 bodies) or light (15; default: the settings' value).
-    #[arg(long, value_parser = parse_humanoid)]
+    #[arg(long)]
     pub humanoid: Option<Humanoid>,
-}
-
-fn parse_humanoid(name: &str) -> Result<Humanoid, String> {
-    match name {
-        "full" => Ok(Humanoid::Full),
-        "light" => Ok(Humanoid::Light),
-        _ => Err(format!("unknown humanoid `{name}`: full or light")),
-    }
 }
 
 #[derive(Debug, Serialize)]
