@@ -7,7 +7,10 @@
 //! any did), and appends the one with the highest R_phy + beta R_sem. A
 //! choice with R_sem below `epsilon`, or one that fell, re-triggers the step,
 //! at most `max_retriggers` times; then the best seen is kept (an upright one
-//! before any that fell) and the segment is flagged.
+//! before any that fell) and the segment is flagged. When every attempt fell,
+//! the loop first backs off: it drops the step before and chooses it again
+//! from other candidates (a step backs off once; falling again, the step
+//! before it backs off in its place).
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

@@ -686,6 +686,8 @@ fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
         Event::PlanReady { cot, segments } => {
             state.cot = cot;
             let list: Vec<String> = segments.iter().map(|s| s.text.clone()).collect();
+            // A reject or a back-off sends the same plan with fewer steps.
+            let replanned = state.segments.iter().map(|r| &r.segment.text).ne(&list);
             state.segments = segments
                 .into_iter()
                 .map(|segment| SegmentRow {
@@ -709,10 +711,12 @@ fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
             if state.phase == Phase::Planning {
                 state.phase = Phase::Generating;
             }
-            state.log_line(
-                Level::Info,
-                format!("Plan: {} segments: {}", list.len(), list.join(", ")),
-            );
+            if replanned {
+                state.log_line(
+                    Level::Info,
+                    format!("Plan: {} segments: {}", list.len(), list.join(", ")),
+                );
+            }
             Vec::new()
         }
         Event::StepStarted { segment, step } => {

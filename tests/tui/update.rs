@@ -512,6 +512,54 @@ fn failures_and_warnings_land_in_the_status_and_the_log() {
 }
 
 #[test]
+fn a_back_off_drops_the_step_and_its_simulation_and_says_why() {
+    let mut state = planned_state();
+    for step in 0..2 {
+        let simulated = Some(icmpg::motion::Motion::standing(32));
+        feed(
+            &mut state,
+            [
+                Action::Engine(Event::StepStarted { segment: 0, step }),
+                selected_with(0, step, 1, candidate(1), false, simulated),
+            ],
+        );
+    }
+    assert_eq!(state.preview.simulated.len(), 2);
+    let logged = state.log.len();
+    // Every walk after it fell: the engine drops segment 1's second step.
+    let mut segments: Vec<_> = state.segments.iter().map(|r| r.segment.clone()).collect();
+    segments[0].steps.truncate(1);
+    segments[0].status = SegmentStatus::Running;
+    let cot = state.cot.clone();
+    feed(
+        &mut state,
+        [
+            Action::Engine(Event::Warning(
+                "segment 2 step 1: every candidate's body fell in 4 attempts; choosing segment 1 step 2 again from other candidates".into(),
+            )),
+            Action::Engine(Event::PlanReady { cot, segments }),
+        ],
+    );
+    assert_eq!(state.segments[0].segment.steps.len(), 1);
+    assert!(state.preview.simulated.contains_key(&(0, 0)));
+    assert!(!state.preview.simulated.contains_key(&(0, 1)));
+    let lines: Vec<&str> = state.log[logged..]
+        .iter()
+        .map(|l| l.text.as_str())
+        .collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("again from other candidates")),
+        "{lines:?}"
+    );
+    assert!(
+        !lines.iter().any(|l| l.starts_with("Plan:")),
+        "the plan did not change: {lines:?}"
+    );
+}
+
+#[test]
 fn an_opened_finished_session_loads_the_decoder_and_exports() {
     let mut state = in_segments(new_state());
     let mut saved = session();

@@ -132,6 +132,8 @@ impl Machine {
     /// Drop the tokens of `s` and after, and generate again from there.
     fn regenerate_from(&mut self, s: usize, out: &mut Vec<Effect>) {
         self.work = None;
+        self.redo = None;
+        self.backed_off.retain(|&(segment, _)| segment < s);
         for state in &mut self.session.segments[s..] {
             state.steps.clear();
             state.status = SegmentStatus::Pending;

@@ -25,6 +25,7 @@ pub use protocol::{
 
 use super::types::{Candidate, Event, SegmentState, Session};
 use crate::llm::Prop;
+use crate::tokens::Token;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
@@ -72,6 +73,9 @@ struct StepWork {
     props: Vec<Option<Prop>>,
     top: Vec<usize>,
     best: Option<Choice>,
+    /// Token sequences not to choose again: the step's earlier choice, when
+    /// the loop backed off from the step after it.
+    excluded: Vec<Vec<Token>>,
     /// A candidate whose rollout was rejected, kept in case no attempt has
     /// any other: the motion goes on unsimulated rather than stopping.
     fallback: Option<Choice>,
@@ -87,6 +91,11 @@ pub struct Machine {
     work: Option<StepWork>,
     /// The text of an edit waiting for its re-plan.
     edit_text: String,
+    /// The steps (segment, step) that have backed off: each may once, so
+    /// the loop cannot go back and forth for ever.
+    backed_off: Vec<(usize, usize)>,
+    /// The choice the next step must not repeat: the one a back-off dropped.
+    redo: Option<Vec<Token>>,
 }
 
 impl Machine {
@@ -100,6 +109,8 @@ impl Machine {
             paused: false,
             work: None,
             edit_text: String::new(),
+            backed_off: Vec::new(),
+            redo: None,
         }
     }
 

@@ -10,6 +10,10 @@ use crate::mpg::types::{Candidate, Event, SegmentState, SegmentStatus, StepRecor
 use crate::rng::Rng;
 use crate::tokens::Token;
 
+/// The first draw of a step chosen again after a back-off: far above any
+/// count of re-triggers, so its seeds are new.
+const REDO_DRAWS: u64 = 1 << 15;
+
 impl Machine {
     pub(super) fn start(&mut self, out: &mut Vec<Effect>) {
         if self.phase != Phase::Idle {
@@ -95,17 +99,21 @@ impl Machine {
             state.status = SegmentStatus::Running;
         }
         let step = state.steps.len();
+        let excluded: Vec<Vec<Token>> = self.redo.take().into_iter().collect();
         self.work = Some(StepWork {
             segment,
             step,
             attempt: 0,
-            draws: 0,
+            // A step chosen again after a back-off draws other streams than
+            // the first time it was generated.
+            draws: if excluded.is_empty() { 0 } else { REDO_DRAWS },
             roll: 0,
             candidates: Vec::new(),
             fell: Vec::new(),
             props: Vec::new(),
             top: Vec::new(),
             best: None,
+            excluded,
             fallback: None,
         });
         Self::emit(out, Event::StepStarted { segment, step });
@@ -174,6 +182,7 @@ impl Machine {
         }
         let horizon = self.horizon(segment);
         let wanted = self.session.settings.effective_candidates();
+        let excluded = self.work.as_ref().map(|w| &w.excluded);
         let candidates: Vec<Vec<Token>> = proposed
             .candidates
             .into_iter()
@@ -181,7 +190,7 @@ impl Machine {
                 c.truncate(horizon);
                 c
             })
-            .filter(|c| !c.is_empty())
+            .filter(|c| !c.is_empty() && excluded.is_none_or(|x| !x.contains(c)))
             .take(wanted)
             .collect();
         if candidates.is_empty() {
@@ -366,10 +375,18 @@ impl Machine {
         }
     }
 
-    /// Re-trigger the step, or once the re-triggers are spent keep the best
-    /// choice seen (flagging the segment), or fail when there is none.
+    /// Re-trigger the step; once the re-triggers are spent, back off to the
+    /// step before when every attempt fell, or else keep the best choice seen
+    /// (flagging the segment), or fail when there is none.
     pub(super) fn retrigger_or_fail(&mut self, reason: String, out: &mut Vec<Effect>) {
         let limit = self.session.settings.max_retriggers;
+        let every_attempt_fell = self
+            .work
+            .as_ref()
+            .is_some_and(|w| w.attempt >= limit && w.best.as_ref().is_some_and(|b| b.fell));
+        if every_attempt_fell && self.back_off(out) {
+            return;
+        }
         let Some(work) = self.work.as_mut() else {
             return;
         };
@@ -413,6 +430,66 @@ impl Machine {
             );
             self.fail(message, out);
         }
+    }
+
+    /// When every candidate of every attempt fell, the likelier culprit is
+    /// the state the step before left the body in (a sprint that ends in a
+    /// leap's landing throws the body whatever comes next): drop that step
+    /// and choose it again, from other candidates and never its old choice.
+    /// A step backs off once; falling again after that, it lets the step
+    /// before it back off in its place, so the loop can go back two steps.
+    /// It never backs into an accepted segment or one with a prop placed
+    /// (the seat would outlive the step that placed it).
+    fn back_off(&mut self, out: &mut Vec<Effect>) -> bool {
+        let Some(current) = self.work.as_ref().map(|w| (w.segment, w.step)) else {
+            return false;
+        };
+        let mut steps: Vec<(usize, usize)> = self.session.segments[..=current.0]
+            .iter()
+            .enumerate()
+            .flat_map(|(i, s)| (0..s.steps.len()).map(move |k| (i, k)))
+            .collect();
+        steps.push(current);
+        let mut at = steps.len() - 1;
+        if self.backed_off.contains(&steps[at]) && at > 0 {
+            at -= 1;
+        }
+        if at == 0 || self.backed_off.contains(&steps[at]) {
+            return false;
+        }
+        let (segment, step) = steps[at - 1];
+        let frozen = self.session.segments[segment..=current.0]
+            .iter()
+            .any(|s| s.status == SegmentStatus::Accepted || s.detail.prop.is_some());
+        if frozen {
+            return false;
+        }
+        self.backed_off.push(steps[at]);
+        let attempts = self.work.as_ref().map_or(1, |w| w.attempt + 1);
+        Self::emit(
+            out,
+            Event::Warning(format!(
+                "segment {} step {}: every candidate's body fell in {attempts} attempts; choosing segment {} step {} again from other candidates",
+                current.0 + 1,
+                current.1 + 1,
+                segment + 1,
+                step + 1
+            )),
+        );
+        let dropped = self.session.segments[segment].steps.drain(step..).next();
+        self.redo = dropped.map(|r| r.tokens);
+        self.session.segments[segment].status = SegmentStatus::Running;
+        for later in &mut self.session.segments[segment + 1..=current.0] {
+            later.steps.clear();
+            later.status = SegmentStatus::Pending;
+        }
+        out.push(Effect::Truncate {
+            tokens: self.prefix_len(segment) + self.session.segments[segment].token_count(),
+        });
+        Self::emit(out, self.plan_event());
+        self.save(out);
+        self.start_step(out);
+        true
     }
 
     pub(super) fn commit(&mut self, choice: Choice, flagged: bool, out: &mut Vec<Effect>) {

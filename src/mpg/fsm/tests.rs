@@ -8,7 +8,8 @@ use crate::physics::RolloutRejected;
 use crate::tokens::Token;
 
 type Propose = Box<dyn FnMut(&CandidateRequest) -> Vec<Vec<Token>>>;
-type Roll = Box<dyn Fn(&[Token]) -> Result<RollOutcome, WorkError>>;
+/// A candidate's rollout, from the tokens committed before it.
+type Roll = Box<dyn Fn(&[Token], &[Token]) -> Result<RollOutcome, WorkError>>;
 type Sem = Box<dyn FnMut(&[Token]) -> f32>;
 use std::collections::{HashMap, VecDeque};
 
@@ -60,7 +61,7 @@ impl World {
                     .collect()
             }),
             // Higher tokens are physically better.
-            roll: Box::new(|t| {
+            roll: Box::new(|_, t| {
                 Ok(RollOutcome {
                     r_phy: t[0] as f32 / 10.0,
                     fell: false,
@@ -128,7 +129,10 @@ impl World {
                 self.rolls.insert(*ticket, candidates.clone());
                 Some(Input::Rolled {
                     ticket: *ticket,
-                    results: candidates.iter().map(|c| (self.roll)(c)).collect(),
+                    results: candidates
+                        .iter()
+                        .map(|c| (self.roll)(&self.chain, c))
+                        .collect(),
                 })
             }
             Effect::ScoreCandidates {
@@ -322,7 +326,7 @@ fn a_step_where_every_body_fell_tries_again_and_keeps_an_upright_attempt() {
     // The first attempt's bodies all fall; the second's stand.
     let (mut m, mut w) = kick_with_epsilon_0_4();
     let rolled = std::cell::Cell::new(0usize);
-    w.roll = Box::new(move |_| {
+    w.roll = Box::new(move |_, _| {
         let attempt = rolled.get() / 10;
         rolled.set(rolled.get() + 1);
         Ok(RollOutcome {
@@ -341,7 +345,7 @@ fn a_step_where_every_body_fell_tries_again_and_keeps_an_upright_attempt() {
     // that fell score higher.
     let (mut m, mut w) = kick_with_epsilon_0_4();
     let rolled = std::cell::Cell::new(0usize);
-    w.roll = Box::new(move |_| {
+    w.roll = Box::new(move |_, _| {
         let upright = rolled.get() / 10 == 2;
         rolled.set(rolled.get() + 1);
         Ok(RollOutcome {
@@ -360,11 +364,125 @@ fn a_step_where_every_body_fell_tries_again_and_keeps_an_upright_attempt() {
     assert_eq!(w.chain, s.tokens());
 }
 
+/// A sprint, then a walk whose bodies all fall after `doomed` sprint
+/// tokens (and stand after any other).
+fn sprint_then_walk(doomed: impl Fn(Token) -> bool + 'static) -> (Machine, World) {
+    let m = Machine::new(session("sprint then walk", MpgSettings::default()));
+    let mut w = World::new(vec![seg("he sprints", 32), seg("he walks", 32)]);
+    w.roll = Box::new(move |before, t| {
+        Ok(RollOutcome {
+            r_phy: t[0] as f32 / 10.0,
+            fell: before.last().is_some_and(|&last| doomed(last)),
+            prop: None,
+        })
+    });
+    (m, w)
+}
+
+fn backed_off(e: &Event) -> bool {
+    matches!(e, Event::Warning(m) if m.contains("choosing segment 1 step 1 again"))
+}
+
+#[test]
+fn a_step_where_every_attempt_fell_backs_off_and_chooses_the_step_before_again() {
+    // The sprint's best candidate (9) leaves the body where every walk falls.
+    let (mut m, mut w) = sprint_then_walk(|last| last == 9);
+    w.run(&mut m, Input::Start);
+    assert!(m.is_finished());
+    let s = m.session();
+    assert_eq!(
+        s.segments[0].tokens(),
+        vec![8; 4],
+        "the old choice came back"
+    );
+    assert_eq!(s.segments[1].tokens(), vec![9; 4]);
+    assert!(s.segments.iter().flat_map(|x| &x.steps).all(|r| !r.fell));
+    assert!(s.summary().success);
+    assert_eq!(w.chain, s.tokens());
+    assert_eq!(w.count(backed_off), 1);
+    // The sprint was rolled twice from the start, the walk after each choice.
+    assert_eq!(w.roll_prefixes, vec![0, 4, 4, 4, 4, 0, 4]);
+    let sprint_seeds: Vec<u64> = w
+        .requests
+        .iter()
+        .filter(|r| r.segment == 0)
+        .map(|r| r.seed)
+        .collect();
+    assert_eq!(sprint_seeds.len(), 2);
+    assert_ne!(sprint_seeds[0], sprint_seeds[1], "the redo sampled afresh");
+    // The UI heard that the sprint lost its step before it was chosen again.
+    let replanned = w.events().into_iter().any(|e| {
+        matches!(e, Event::PlanReady { segments, .. }
+            if segments[0].steps.is_empty() && segments[0].status == SegmentStatus::Running)
+    });
+    assert!(replanned);
+}
+
+#[test]
+fn falling_again_after_a_back_off_backs_off_one_step_further() {
+    // A 2-step sprint whose first step's best candidate (9) dooms the walk.
+    let mut m = Machine::new(session("sprint then walk", MpgSettings::default()));
+    let mut w = World::new(vec![seg("he sprints", 64), seg("he walks", 32)]);
+    w.roll = Box::new(|before, t| {
+        Ok(RollOutcome {
+            r_phy: t[0] as f32 / 10.0,
+            fell: before.len() == 8 && before[3] == 9,
+            prop: None,
+        })
+    });
+    w.run(&mut m, Input::Start);
+    assert!(m.is_finished());
+    let s = m.session();
+    assert_eq!(s.segments[0].tokens(), [vec![8; 4], vec![9; 4]].concat());
+    assert_eq!(s.segments[1].tokens(), vec![9; 4]);
+    assert!(s.summary().success);
+    assert_eq!(w.chain, s.tokens());
+    let warnings: Vec<&String> = w
+        .events()
+        .into_iter()
+        .filter_map(|e| match e {
+            Event::Warning(m) => Some(m),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert!(warnings[0].contains("choosing segment 1 step 2 again"));
+    assert!(warnings[1].contains("choosing segment 1 step 1 again"));
+}
+
+#[test]
+fn a_step_backs_off_once_then_keeps_its_best_fall() {
+    // Every walk falls whatever the sprint did.
+    let (mut m, mut w) = sprint_then_walk(|_| true);
+    w.run(&mut m, Input::Start);
+    assert!(m.is_finished());
+    assert_eq!(w.count(backed_off), 1);
+    let s = m.session();
+    assert!(s.segments[1].steps[0].fell && s.segments[1].flagged);
+    assert!(!s.summary().success);
+    assert_eq!(w.chain, s.tokens());
+
+    // The first step of the motion has nothing to back off to.
+    let mut m = Machine::new(session("run", MpgSettings::default()));
+    let mut w = World::new(vec![seg("he runs", 32)]);
+    w.roll = Box::new(|_, _| {
+        Ok(RollOutcome {
+            r_phy: 0.5,
+            fell: true,
+            prop: None,
+        })
+    });
+    w.run(&mut m, Input::Start);
+    assert!(m.is_finished());
+    assert_eq!(w.requests.len(), 4);
+    assert!(m.session().segments[0].steps[0].fell);
+}
+
 #[test]
 fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
     let mut m = Machine::new(session("run", MpgSettings::default()));
     let mut w = World::new(vec![seg("he runs", 32)]);
-    w.roll = Box::new(|t| {
+    w.roll = Box::new(|_, t| {
         if t[0] >= 8 {
             Err(RolloutRejected::Diverged { frame: 3 }.into())
         } else {
@@ -384,7 +502,7 @@ fn rejected_rollouts_are_never_chosen_and_all_rejected_fails_after_retries() {
 
     let mut m = Machine::new(session("run", MpgSettings::default()));
     let mut w = World::new(vec![seg("he runs", 32)]);
-    w.roll = Box::new(|_| Err(RolloutRejected::Diverged { frame: 3 }.into()));
+    w.roll = Box::new(|_, _| Err(RolloutRejected::Diverged { frame: 3 }.into()));
     w.run(&mut m, Input::Start);
     // With nothing simulated in any attempt, one candidate is kept
     // unsimulated, counted as a fall and flagged: the motion goes on.
