@@ -60,15 +60,7 @@ pub fn update(state: &mut State, action: Action) -> Vec<Effect> {
                     rejected: false,
                 })
                 .collect();
-            state.rewards = session
-                .segments
-                .iter()
-                .flat_map(|s| {
-                    s.steps
-                        .iter()
-                        .map(|st| st.r_phy + state.settings.beta * st.r_sem)
-                })
-                .collect();
+            state.rewards = step_rewards(&session.segments, state.settings.beta);
             state.focus = Panel::Segments;
             state.overlay = Overlay::None;
             if session.finished {
@@ -681,13 +673,23 @@ fn segment_mut(state: &mut State, i: usize) -> Option<&mut SegmentState> {
     state.segments.get_mut(i).map(|row| &mut row.segment)
 }
 
+/// R_total of each kept step, in order: what the reward chart shows.
+fn step_rewards(segments: &[SegmentState], beta: f32) -> Vec<f32> {
+    segments
+        .iter()
+        .flat_map(|s| s.steps.iter().map(|st| st.r_phy + beta * st.r_sem))
+        .collect()
+}
+
 fn on_event(state: &mut State, event: Event) -> Vec<Effect> {
     match event {
         Event::PlanReady { cot, segments } => {
             state.cot = cot;
             let list: Vec<String> = segments.iter().map(|s| s.text.clone()).collect();
-            // A reject or a back-off sends the same plan with fewer steps.
+            // A reject or a back-off sends the same plan with fewer steps:
+            // the rewards of the steps it dropped go with them.
             let replanned = state.segments.iter().map(|r| &r.segment.text).ne(&list);
+            state.rewards = step_rewards(&segments, state.settings.beta);
             state.segments = segments
                 .into_iter()
                 .map(|segment| SegmentRow {

@@ -525,6 +525,7 @@ fn a_back_off_drops_the_step_and_its_simulation_and_says_why() {
         );
     }
     assert_eq!(state.preview.simulated.len(), 2);
+    assert_eq!(state.rewards.len(), 2);
     let logged = state.log.len();
     // Every walk after it fell: the engine drops segment 1's second step.
     let mut segments: Vec<_> = state.segments.iter().map(|r| r.segment.clone()).collect();
@@ -535,7 +536,8 @@ fn a_back_off_drops_the_step_and_its_simulation_and_says_why() {
         &mut state,
         [
             Action::Engine(Event::Warning(
-                "segment 2 step 1: every candidate's body fell in 4 attempts; choosing segment 1 step 2 again from other candidates".into(),
+                "segment 2 step 1: every body fell in 4 attempts; choosing segment 1 step 2 again"
+                    .into(),
             )),
             Action::Engine(Event::PlanReady { cot, segments }),
         ],
@@ -543,6 +545,7 @@ fn a_back_off_drops_the_step_and_its_simulation_and_says_why() {
     assert_eq!(state.segments[0].segment.steps.len(), 1);
     assert!(state.preview.simulated.contains_key(&(0, 0)));
     assert!(!state.preview.simulated.contains_key(&(0, 1)));
+    assert_eq!(state.rewards.len(), 1, "the dropped step's reward is gone");
     let lines: Vec<&str> = state.log[logged..]
         .iter()
         .map(|l| l.text.as_str())
@@ -550,7 +553,7 @@ fn a_back_off_drops_the_step_and_its_simulation_and_says_why() {
     assert!(
         lines
             .iter()
-            .any(|l| l.contains("again from other candidates")),
+            .any(|l| l.contains("choosing segment 1 step 2 again")),
         "{lines:?}"
     );
     assert!(

@@ -469,7 +469,7 @@ impl Machine {
         Self::emit(
             out,
             Event::Warning(format!(
-                "segment {} step {}: every candidate's body fell in {attempts} attempts; choosing segment {} step {} again from other candidates",
+                "segment {} step {}: every body fell in {attempts} attempts; choosing segment {} step {} again",
                 current.0 + 1,
                 current.1 + 1,
                 segment + 1,
