@@ -16,6 +16,7 @@ use icmpg::mpg::headless::run_to_end;
 use icmpg::mpg::{MpgSettings, session};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -263,11 +264,12 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         }
         anyhow::Ok(())
     })?;
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "{ok} of {total} prompts written to {} ({failed} failed, {skipped} done before); manifest {}",
         out_dir.display(),
         manifest_path(&out_dir).display()
-    );
+    )?;
     if failed > 0 {
         bail!("{failed} prompts failed (see the manifest); run again to retry them");
     }

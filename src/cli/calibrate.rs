@@ -7,6 +7,7 @@ use icmpg::library::calibrate::{ActionReport, RealClip, calibrate};
 use icmpg::library::{ActionSet, Library, stats};
 use icmpg::llm::offline::ActionIndex;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -69,6 +70,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
         })
         .collect();
+    let mut out = std::io::stdout().lock();
     if args.json {
         let mut json = serde_json::json!({
             "against": args.against.display().to_string(),
@@ -79,14 +81,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if args.clips {
             json["per_clip"] = serde_json::Value::Array(per_clip);
         }
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&json)?)?;
     } else {
         if args.clips {
             for c in &per_clip {
-                println!("{c}");
+                writeln!(out, "{c}")?;
             }
         }
-        print_reports(&reports, real.len(), &skipped);
+        print_reports(&mut out, &reports, real.len(), &skipped)?;
     }
     Ok(())
 }
@@ -140,24 +142,33 @@ fn read_real_clips(
     Ok((real, skipped))
 }
 
-fn print_reports(reports: &[ActionReport], clips: usize, skipped: &[String]) {
-    println!(
+fn print_reports(
+    out: &mut impl Write,
+    reports: &[ActionReport],
+    clips: usize,
+    skipped: &[String],
+) -> std::io::Result<()> {
+    writeln!(
+        out,
         "{clips} real clips; statistics of the built-in default variation beside the real range (min / median / max over the clips)"
-    );
+    )?;
     for r in reports {
-        println!(
+        writeln!(
+            out,
             "\n{} ({}, {} real clips of {}):",
             r.action,
             r.family.name(),
             r.real_clips,
             r.labels.join(", ")
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  {:<20} {:>9} {:>19}   {:>9} {:>9} {:>9}",
             "statistic", "built-in", "variations", "real min", "median", "max"
-        );
+        )?;
         for row in &r.rows {
-            println!(
+            writeln!(
+                out,
                 "  {:<20} {:>9.3} {:>9.3}..{:<9.3} {:>9.3} {:>9.3} {:>9.3}  {:<9}{}",
                 row.name,
                 row.builtin,
@@ -168,15 +179,16 @@ fn print_reports(reports: &[ActionReport], clips: usize, skipped: &[String]) {
                 row.real.max,
                 row.unit,
                 if row.inside { "" } else { "  OUTSIDE" }
-            );
+            )?;
         }
         if !r.unmeasured.is_empty() {
-            println!("  not measurable: {}", r.unmeasured.join(", "));
+            writeln!(out, "  not measurable: {}", r.unmeasured.join(", "))?;
         }
     }
     let outside: usize = reports.iter().map(|r| r.outside().count()).sum();
-    println!("\n{outside} statistics outside the real range");
+    writeln!(out, "\n{outside} statistics outside the real range")?;
     for s in skipped {
-        println!("skipped {s}");
+        writeln!(out, "skipped {s}")?;
     }
+    Ok(())
 }

@@ -12,6 +12,7 @@ use icmpg::physics::{KinematicMetrics, Simulator, kinematic_metrics, skate_ratio
 use icmpg::semantic::SemanticScorer;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -64,13 +65,14 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let mut config = Config::load(global.config.as_deref())?;
     args.library.apply(&mut config.library);
     let parts = super::library_args::load_parts(&config)?;
+    let mut out = std::io::stdout().lock();
     let mut rows = Vec::new();
     let mut failed = 0usize;
     for file in &args.files {
         match check_file(file, &parts.simulator, parts.scorer.as_ref(), &args.texts) {
             Ok(row) => {
                 if !args.json {
-                    print_row(&row);
+                    print_row(&mut out, &row)?;
                 }
                 rows.push(row);
             }
@@ -81,7 +83,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
     }
     if failed > 0 {
         bail!(
@@ -194,8 +196,9 @@ pub fn check_file(
     })
 }
 
-fn print_row(row: &Row) {
-    println!(
+fn print_row(out: &mut impl Write, row: &Row) -> std::io::Result<()> {
+    writeln!(
+        out,
         "{}: {} frames at {:.0} fps ({:.1} s), R_phy {:.3}, {}, {}, skate ratio {:.3}",
         row.file.display(),
         row.frames,
@@ -208,15 +211,17 @@ fn print_row(row: &Row) {
         },
         row.phys_err_mm,
         row.skate_ratio
-    );
+    )?;
     if let Some(why) = &row.rejected {
-        println!("    the simulation stopped tracking {why}");
+        writeln!(out, "    the simulation stopped tracking {why}")?;
     }
     for (text, score) in &row.r_sem {
         let best = row.best_text.as_deref() == Some(text.as_str());
-        println!(
+        writeln!(
+            out,
             "    R_sem {score:+.3}  {text}{}",
             if best { "  (best)" } else { "" }
-        );
+        )?;
     }
+    Ok(())
 }

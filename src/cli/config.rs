@@ -3,6 +3,7 @@
 use super::GlobalArgs;
 use anyhow::Context;
 use icmpg::config::Config;
+use std::io::Write;
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
@@ -19,10 +20,11 @@ pub enum Command {
 }
 
 pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
     match command {
         Command::Init { force } => {
             let path = Config::init(global.config.as_deref(), force)?;
-            println!("{}", path.display());
+            writeln!(out, "{}", path.display())?;
         }
         Command::Path => {
             let path = match &global.config {
@@ -30,11 +32,11 @@ pub fn run(global: &GlobalArgs, command: Command) -> anyhow::Result<()> {
                 None => Config::default_path()
                     .context("no home directory; pass --config FILE or set ICMPG_HOME")?,
             };
-            println!("{}", path.display());
+            writeln!(out, "{}", path.display())?;
         }
         Command::Show => {
             let config = Config::load(global.config.as_deref())?;
-            print!("{}", config.to_toml_string());
+            write!(out, "{}", config.to_toml_string())?;
         }
     }
     Ok(())

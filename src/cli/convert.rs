@@ -11,6 +11,7 @@ use icmpg::io::npz::{HUMANML3D_FPS, NpzExtras, read_amass, read_humanml3d_joints
 use icmpg::library::import::fit_rotations;
 use icmpg::motion::Motion;
 use icmpg::physics::Simulator;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -72,11 +73,12 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         Body::Simulate(&body),
     )
     .with_context(|| format!("writing {}", args.output.display()))?;
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "wrote {} ({} frames at {} fps)",
         args.output.display(),
         written.map_or(0, |m| m.len()),
         settings.fps
-    );
+    )?;
     Ok(())
 }

@@ -5,6 +5,7 @@ use super::GlobalArgs;
 use super::backend::{BackendArgs, llm_settings};
 use icmpg::llm::BackendKind;
 use icmpg::llm::client::ChatClient;
+use std::io::Write;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -15,16 +16,19 @@ pub struct Args {
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let settings = llm_settings(global, &args.backend)?;
     let in_use = settings.backend == BackendKind::Openai;
-    println!(
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "LLM backend: {}",
         if in_use {
             format!("openai ({} at {})", settings.model, settings.base_url)
         } else {
             "offline (built in; no server needed)".to_string()
         }
-    );
+    )?;
     let key = std::env::var(&settings.api_key_env).is_ok_and(|k| !k.trim().is_empty());
-    println!(
+    writeln!(
+        out,
         "API key: {}",
         if key {
             format!("read from ${}", settings.api_key_env)
@@ -34,41 +38,43 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                 settings.api_key_env
             )
         }
-    );
+    )?;
     let client = ChatClient::new(&settings)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     let server_ok = match runtime.block_on(client.models()) {
         Ok(models) => {
-            println!(
+            writeln!(
+                out,
                 "Server: {} answers; models: {}",
                 client.base_url(),
                 listed(&models)
-            );
+            )?;
             if in_use && !models.is_empty() && !models.iter().any(|m| m == &settings.model) {
-                println!(
+                writeln!(
+                    out,
                     "  warning: the configured model \"{}\" is not among them; set --model or [llm] model",
                     settings.model
-                );
+                )?;
             }
             true
         }
         Err(err) => {
-            println!("Server: {err}");
+            writeln!(out, "Server: {err}")?;
             false
         }
     };
     let ort = icmpg::text::onnx::ort_status();
     match &ort.found {
-        Some(path) => println!("ONNX Runtime: found at {}", path.display()),
-        None => println!("ONNX Runtime: {}", ort.not_found_message()),
+        Some(path) => writeln!(out, "ONNX Runtime: found at {}", path.display())?,
+        None => writeln!(out, "ONNX Runtime: {}", ort.not_found_message())?,
     }
     let text = icmpg::config::Config::load(global.config.as_deref())?.text;
-    let encoder_ok = text_encoder(&text);
+    let encoder_ok = text_encoder(&mut out, &text)?;
     match icmpg::logging::log_file() {
-        Some(path) => println!("Log: {}", path.display()),
-        None => println!("Log: no data directory (set ICMPG_HOME)"),
+        Some(path) => writeln!(out, "Log: {}", path.display())?,
+        None => writeln!(out, "Log: no data directory (set ICMPG_HOME)")?,
     }
     if in_use && !server_ok {
         anyhow::bail!("the configured LLM server does not answer (see above)");
@@ -80,23 +86,27 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
 }
 
 /// Prints the `[text] encoder` in force and whether it loads.
-fn text_encoder(settings: &icmpg::text::TextSettings) -> bool {
+fn text_encoder(
+    out: &mut impl Write,
+    settings: &icmpg::text::TextSettings,
+) -> std::io::Result<bool> {
     let setting: String = settings.encoder.clone().into();
     match icmpg::text::encoder_from_settings(
         settings,
         icmpg::library::actions::ActionSet::builtin(),
     ) {
         Ok(encoder) => {
-            println!(
+            writeln!(
+                out,
                 "Text encoder: {setting}: loads ({}, {} dimensions)",
                 encoder.name(),
                 encoder.dim()
-            );
-            true
+            )?;
+            Ok(true)
         }
         Err(err) => {
-            println!("Text encoder: {setting}: does not load: {err}");
-            false
+            writeln!(out, "Text encoder: {setting}: does not load: {err}")?;
+            Ok(false)
         }
     }
 }

@@ -10,6 +10,7 @@ use icmpg::mpg::{MpgSettings, Session, session};
 use icmpg::physics::{KinematicMetrics, skate_ratio};
 use icmpg::tokens::FRAMES_PER_TOKEN;
 use serde::Serialize;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -148,6 +149,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     let settings = loop_settings(&config, &args.loop_args, None)?;
     let parts = Arc::new(super::library_args::load_parts(&config)?);
     let rt = runtime()?;
+    let mut out = std::io::stdout().lock();
     let mut rows = Vec::with_capacity(prompts.len());
     for (i, prompt) in prompts.iter().enumerate() {
         let seed = args.seed.wrapping_add(i as u64);
@@ -199,15 +201,15 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
             },
         };
         if !args.json && args.verbose {
-            print_row(&row);
+            print_row(&mut out, &row)?;
         }
         rows.push(row);
     }
     let evaluation = evaluate(rows, settings, args.verbose);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&evaluation)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&evaluation)?)?;
     } else {
-        print_summary(&evaluation);
+        print_summary(&mut out, &evaluation)?;
     }
     Ok(())
 }
@@ -289,10 +291,11 @@ pub fn median(sorted: &[f64]) -> f64 {
     }
 }
 
-fn print_row(row: &Row) {
+fn print_row(out: &mut impl Write, row: &Row) -> std::io::Result<()> {
     match &row.error {
-        Some(e) => println!("FAIL  {}: {e}", row.prompt),
-        None => println!(
+        Some(e) => writeln!(out, "FAIL  {}: {e}", row.prompt),
+        None => writeln!(
+            out,
             "{}  R_phy {:.3}  R_sem {:.3}  Phys-Err {:6.1} mm (simulated {:>6}, {} falls)  skate ratio {:.3}  {:6.0} ms  {}",
             if row.success { "ok  " } else { "fell" },
             row.r_phy,
@@ -308,8 +311,9 @@ fn print_row(row: &Row) {
     }
 }
 
-fn print_summary(e: &Evaluation) {
-    println!(
+fn print_summary(out: &mut impl Write, e: &Evaluation) -> std::io::Result<()> {
+    writeln!(
+        out,
         "{} prompts{}: success rate {:.2}, {}, skate ratio {:.3}, R_phy {:.3}, R_sem {:.3}, median {:.0} ms",
         e.prompts,
         if e.settings.open_loop {
@@ -323,19 +327,22 @@ fn print_summary(e: &Evaluation) {
         e.r_phy_mean,
         e.r_sem_mean,
         e.elapsed_ms_median
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "simulated export: {}, lower than the kinematic motion's in {} prompts and no higher in {}; the body fell {} times in {} prompts playing the motions back",
         e.phys_err_simulated_mm,
         e.simulated_lower,
         e.simulated_no_higher,
         e.simulated_falls,
         e.simulated_falls_prompts
-    );
+    )?;
     for f in &e.falls {
-        println!(
+        writeln!(
+            out,
             "fell: \"{}\" (seed {}) in segment {} \"{}\" at frame {}",
             f.prompt, f.seed, f.segment, f.text, f.frame
-        );
+        )?;
     }
+    Ok(())
 }

@@ -11,6 +11,7 @@ use icmpg::llm::offline::ActionIndex;
 use icmpg::llm::prompt::{Templates, fine_tuned_prompt, fine_tuned_reply};
 use icmpg::tokens::{CodebookSettings, cache};
 use serde_json::json;
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -57,12 +58,13 @@ pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     text.push('\n');
     icmpg::io::atomic::write_atomic(&args.file, text.as_bytes())
         .with_context(|| format!("cannot write {}", args.file.display()))?;
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "wrote {} pairs to {} ({planner_pairs} planner, {generator_pairs} generator; codebook of {} tokens)",
         planner_pairs + generator_pairs,
         args.file.display(),
         codebook.size()
-    );
+    )?;
     Ok(())
 }
 

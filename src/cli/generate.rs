@@ -14,7 +14,7 @@ use icmpg::mpg::{Event, MpgSettings, session};
 use icmpg::physics::{KinematicMetrics, Simulator};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -362,10 +362,11 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
             list_frames(&report.simulated_falls)
         ));
     }
+    let mut out = std::io::stdout().lock();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_human(&report, &args.out);
+        print_human(&mut out, &report, &args.out)?;
     }
     Ok(())
 }
@@ -409,20 +410,21 @@ fn show(bar: &ProgressBar, event: &Event) {
     }
 }
 
-fn print_human(report: &Report, outs: &[PathBuf]) {
+fn print_human(out: &mut impl Write, report: &Report, outs: &[PathBuf]) -> std::io::Result<()> {
     for (i, s) in report.segments.iter().enumerate() {
         let flag = if s.flagged {
             "  (flagged: below epsilon)"
         } else {
             ""
         };
-        println!(
+        writeln!(
+            out,
             "{:>2}. {} [{}, {} frames]{flag}",
             i + 1,
             s.text,
             s.action,
             s.frames
-        );
+        )?;
     }
     let simulated = match (report.phys_err_simulated_mm, report.simulated_falls.len()) {
         (None, _) => String::new(),
@@ -433,7 +435,8 @@ fn print_human(report: &Report, outs: &[PathBuf]) {
             plural(n)
         ),
     };
-    println!(
+    writeln!(
+        out,
         "{} frames at {} fps, {} tokens; R_phy {:.3}, R_sem {:.3}, {}; Phys-Err {:.1} mm{simulated}",
         report.frames,
         report.fps,
@@ -442,15 +445,16 @@ fn print_human(report: &Report, outs: &[PathBuf]) {
         report.r_sem,
         if report.success { "no fall" } else { "fell" },
         report.phys_err_mm.total
-    );
+    )?;
     for w in &report.warnings {
         eprintln!("warning: {w}");
     }
     for path in outs {
-        println!("wrote {}", path.display());
+        writeln!(out, "wrote {}", path.display())?;
     }
-    println!(
+    writeln!(
+        out,
         "session {} (icmpg generate --resume {})",
         report.session, report.session
-    );
+    )
 }

@@ -9,6 +9,7 @@ use icmpg::library::labels::ActiveLibrary;
 use icmpg::library::store::{list_libraries, load_named, save_user_library};
 use icmpg::tokens::cache::load_or_build;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Subcommand)]
@@ -86,12 +87,14 @@ fn import(global: &GlobalArgs, args: ImportArgs) -> anyhow::Result<()> {
         .iter()
         .map(|f| serde_json::json!({"file": f.file.display().to_string(), "error": f.error}))
         .collect();
+    let mut out = std::io::stdout().lock();
     if report.library.clips.is_empty() {
         if args.json {
-            println!(
+            writeln!(
+                out,
                 "{}",
                 serde_json::json!({"clips_imported": 0, "failed": failed, "frames": 0, "codebook": 0})
-            );
+            )?;
         } else {
             print_failures(&report.failed);
         }
@@ -102,7 +105,7 @@ fn import(global: &GlobalArgs, args: ImportArgs) -> anyhow::Result<()> {
     let codebook = load_or_build(&report.library, &config.codebook)
         .context("building the library's codebook")?;
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "library": report.library.name,
             "path": saved.display().to_string(),
             "clips_imported": report.library.clips.len(),
@@ -110,21 +113,23 @@ fn import(global: &GlobalArgs, args: ImportArgs) -> anyhow::Result<()> {
             "frames": frames,
             "codebook": codebook.size(),
         });
-        println!("{out}");
+        writeln!(out, "{json}")?;
     } else {
-        println!(
+        writeln!(
+            out,
             "imported {} clips ({} frames at 30 fps) into library `{}` ({})",
             report.library.clips.len(),
             frames,
             report.library.name,
             saved.display()
-        );
-        println!("codebook: {} tokens", codebook.size());
+        )?;
+        writeln!(out, "codebook: {} tokens", codebook.size())?;
         print_failures(&report.failed);
-        println!(
+        writeln!(
+            out,
             "use it with `[library] active = \"{}\"` in the settings file",
             report.library.name
-        );
+        )?;
     }
     Ok(())
 }
@@ -140,6 +145,7 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
     let active = config.library.active.names();
     let active = |name: &str| active.iter().any(|a| a == name);
     let entries = list_libraries().context("listing libraries")?;
+    let mut out = std::io::stdout().lock();
     if args.json {
         let rows: Vec<serde_json::Value> = entries
             .iter()
@@ -152,12 +158,13 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
                 Err(err) => serde_json::json!({"error": err.to_string()}),
             })
             .collect();
-        println!("{}", serde_json::Value::Array(rows));
+        writeln!(out, "{}", serde_json::Value::Array(rows))?;
         return Ok(());
     }
     for entry in entries {
         match entry {
-            Ok(info) => println!(
+            Ok(info) => writeln!(
+                out,
                 "{} {:<24} {:>5} clips {:>8} frames{}",
                 if active(&info.name) { "*" } else { " " },
                 info.name,
@@ -166,8 +173,8 @@ fn list(global: &GlobalArgs, args: ListArgs) -> anyhow::Result<()> {
                 info.path
                     .map(|p| format!("  {}", p.display()))
                     .unwrap_or_default()
-            ),
-            Err(err) => println!("  (unreadable) {err}"),
+            )?,
+            Err(err) => writeln!(out, "  (unreadable) {err}")?,
         }
     }
     Ok(())
@@ -213,8 +220,9 @@ fn show(global: &GlobalArgs, args: ShowArgs) -> anyhow::Result<()> {
         .collect();
     let mean_mm = 1000.0 * errors.iter().sum::<f32>() / errors.len().max(1) as f32;
     let rows: Vec<LabelRow> = rows.into_values().collect();
+    let mut out = std::io::stdout().lock();
     if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "library": args.name,
             "clips": active.library.clips.len(),
             "frames": active.library.clips.iter().map(|c| c.motion.len()).sum::<usize>(),
@@ -223,31 +231,37 @@ fn show(global: &GlobalArgs, args: ShowArgs) -> anyhow::Result<()> {
             "labels": rows,
             "new_actions": active.new_actions.keys().collect::<Vec<_>>(),
         });
-        println!("{out}");
+        writeln!(out, "{json}")?;
         return Ok(());
     }
-    println!(
+    writeln!(
+        out,
         "library `{}`: {} clips, codebook of {} tokens, reconstruction error {mean_mm:.1} mm (pelvis-relative, mean over clips)",
         args.name,
         active.library.clips.len(),
         codebook.size()
-    );
-    println!("{:<28} {:>5} {:>8}  action", "label", "clips", "frames");
+    )?;
+    writeln!(
+        out,
+        "{:<28} {:>5} {:>8}  action",
+        "label", "clips", "frames"
+    )?;
     for r in &rows {
-        println!(
+        writeln!(
+            out,
             "{:<28} {:>5} {:>8}  {}{}",
             r.label,
             r.clips,
             r.frames,
             r.action.as_deref().unwrap_or("-"),
             if r.new_action { " (new)" } else { "" }
-        );
+        )?;
     }
     let new: Vec<&str> = active.new_actions.keys().map(String::as_str).collect();
     if new.is_empty() {
-        println!("every label means a built-in action");
+        writeln!(out, "every label means a built-in action")?;
     } else {
-        println!("new actions: {}", new.join(", "));
+        writeln!(out, "new actions: {}", new.join(", "))?;
     }
     Ok(())
 }

@@ -1,4 +1,8 @@
 //! One file per command; each parses its own flags and runs on the library.
+//!
+//! Commands print with `writeln!` to a locked stdout and pass its errors on
+//! with `?`: `println!` panics once the reader has closed the pipe
+//! (`icmpg sessions | head -1`), and main ends such a run quietly instead.
 
 pub mod backend;
 pub mod batch;

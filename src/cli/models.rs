@@ -158,12 +158,13 @@ fn install(args: InstallArgs) -> anyhow::Result<()> {
     if old.exists() {
         std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
     }
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "{} ({dim} dimensions) is in {}; use it with `encoder = \"{}\"` under [text]",
         spec.folder,
         target.display(),
         spec.folder
-    );
+    )?;
     Ok(())
 }
 
@@ -326,12 +327,13 @@ fn fetch(args: FetchArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&serde_json::Value::Object(manifest)).context("manifest")?;
     icmpg::io::atomic::write_atomic(&manifest_path, text.as_bytes())
         .with_context(|| format!("writing {}", manifest_path.display()))?;
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "{} is in {}; use it with `encoder = \"{}\"` (or \"onnx\") under [text]",
         spec.folder,
         dir.display(),
         spec.folder
-    );
+    )?;
     Ok(())
 }
 

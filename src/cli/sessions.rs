@@ -3,6 +3,7 @@
 use super::GlobalArgs;
 use icmpg::mpg::session::{self, timestamp};
 use serde::Serialize;
+use std::io::Write;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -26,6 +27,7 @@ pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     for e in &broken {
         eprintln!("warning: skipped {e}");
     }
+    let mut out = std::io::stdout().lock();
     if args.json {
         let rows: Vec<Row> = infos
             .iter()
@@ -38,18 +40,20 @@ pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
                 finished: s.finished,
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
         return Ok(());
     }
     if infos.is_empty() {
-        println!(
+        writeln!(
+            out,
             "no saved sessions in {}",
             session::sessions_dir()?.display()
-        );
+        )?;
         return Ok(());
     }
     for s in &infos {
-        println!(
+        writeln!(
+            out,
             "{}  {}  {:>2} segments {:>4} tokens  {:<8}  {}",
             s.id,
             timestamp(s.updated),
@@ -57,7 +61,7 @@ pub fn run(_global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
             s.tokens,
             if s.finished { "finished" } else { "open" },
             s.prompt
-        );
+        )?;
     }
     Ok(())
 }

@@ -8,6 +8,7 @@ use icmpg::library::actions::ActionSet;
 use icmpg::text::aligner::{TrainOptions, train_projection};
 use icmpg::text::{EncoderKind, SemAligner, TextEncoder, TextSettings};
 use icmpg::tokens::Demonstration;
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -152,8 +153,10 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
     }
     icmpg::io::atomic::write_atomic(&out, projection.to_json().as_bytes())
         .with_context(|| format!("writing the projection to {}", out.display()))?;
-    println!("encoder: {}", encoder.name());
-    println!(
+    let mut stdout = std::io::stdout().lock();
+    writeln!(stdout, "encoder: {}", encoder.name())?;
+    writeln!(
+        stdout,
         "trained on {} sentences of {} actions ({} positive pairs), {} epochs: loss {:.4} -> {:.4} (alpha {}, mu {})",
         train.len(),
         names.len(),
@@ -163,24 +166,27 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         report.losses.last().copied().unwrap_or(0.0),
         opts.alpha,
         opts.margin
-    );
-    println!(
+    )?;
+    writeln!(
+        stdout,
         "top-3 retrieval accuracy on {} held-out phrasings: without projection {:.1}%, with projection {:.1}%",
         held_out.len(),
         before * 100.0,
         after * 100.0
-    );
+    )?;
     if after < before {
-        println!(
+        writeln!(
+            stdout,
             "wrote {}; it retrieves worse than the encoder alone, so leave `aligner_projection` unset",
             out.display()
-        );
+        )?;
     } else {
-        println!(
+        writeln!(
+            stdout,
             "wrote {}; use it with `aligner_projection = \"{}\"` under [text]",
             out.display(),
             out.display()
-        );
+        )?;
     }
     Ok(())
 }

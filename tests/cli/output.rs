@@ -20,3 +20,28 @@ fn a_closed_output_pipe_ends_the_run_quietly() {
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(!err.contains("Broken pipe"), "{err}");
 }
+
+/// `icmpg config show | head -1` and the like, for commands that print at
+/// once: they end as quietly as the long ones. The pipe's read end is closed
+/// before the binary starts, so its very first write finds no reader.
+#[test]
+fn a_pipe_closed_before_the_first_line_ends_every_command_quietly() {
+    let home = crate::common::temp_home();
+    for args in [
+        &["config", "show"][..],
+        &["config", "path"],
+        &["sessions"],
+        &["library", "list"],
+    ] {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        drop(reader);
+        let out = crate::common::command(home.path())
+            .args(args)
+            .stdout(writer)
+            .output()
+            .expect("the binary runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?}: {err}", out.status);
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}

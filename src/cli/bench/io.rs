@@ -4,6 +4,7 @@
 use anyhow::{Context, bail};
 use icmpg::io::bvh::{BvhReadOptions, BvhWriteOptions, parse_bvh, parse_clip, write_bvh};
 use icmpg::io::npz::{NpzExtras, write_npz};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -83,14 +84,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let out = tempfile::tempdir()?;
     let bvh_out = out.path().join("bench.bvh");
     let npz_out = out.path().join("bench.npz");
-    println!(
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
         "clip: {} ({} frames at {} fps, {} KiB), median of {} runs",
         clip_path.display(),
         motion.len(),
         motion.fps,
         text.len() / 1024,
         args.runs
-    );
+    )?;
     let steps: [(&str, Box<Step>); 4] = [
         (
             "bvh parse (text to source rig)",
@@ -123,11 +126,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ];
     for (label, step) in steps {
         let secs = median_seconds(args.runs, step)?;
-        println!(
+        writeln!(
+            stdout,
             "{label:32} {:>12.0} frames/s  ({:.2} ms)",
             frames / secs,
             secs * 1e3
-        );
+        )?;
     }
     Ok(())
 }

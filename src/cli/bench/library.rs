@@ -4,6 +4,7 @@
 use icmpg::library::Library;
 use icmpg::tokens::cache::train_for;
 use icmpg::tokens::{CodebookSettings, FRAMES_PER_TOKEN};
+use std::io::Write;
 use std::time::Instant;
 
 #[derive(Debug, clap::Args)]
@@ -24,12 +25,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let library = Library::builtin();
     let motions: Vec<_> = library.clips.iter().map(|c| c.motion.clone()).collect();
     let frames: usize = motions.iter().map(|m| m.len()).sum();
-    println!(
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "library: {} clips, {} frames, built in {:.3} s",
         motions.len(),
         frames,
         started.elapsed().as_secs_f64()
-    );
+    )?;
     let settings = CodebookSettings::default();
     let mut builds = Vec::new();
     let mut book = None;
@@ -39,12 +42,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         builds.push(t.elapsed().as_secs_f64());
     }
     let book = book.ok_or_else(|| anyhow::anyhow!("no build ran"))?;
-    println!(
+    writeln!(
+        out,
         "codebook build (k = {}, stride {}): median {:.3} s over {runs} runs",
         book.size(),
         settings.stride,
         median(builds)
-    );
+    )?;
     let (mut enc, mut dec) = (Vec::new(), Vec::new());
     let mut tokens = Vec::new();
     for _ in 0..runs {
@@ -58,28 +62,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let count: usize = tokens.iter().map(Vec::len).sum();
     let (enc, dec) = (median(enc), median(dec));
-    println!(
+    writeln!(
+        out,
         "encode: {:.0} tokens/s ({:.0} frames/s), median {:.4} s for {count} tokens",
         count as f64 / enc,
         (count * FRAMES_PER_TOKEN) as f64 / enc,
         enc
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "decode: {:.0} tokens/s ({:.0} frames/s), median {:.4} s",
         count as f64 / dec,
         (count * FRAMES_PER_TOKEN) as f64 / dec,
         dec
-    );
+    )?;
     let errors: Vec<f64> = motions
         .iter()
         .map(|m| book.reconstruction_error(m) as f64 * 1000.0)
         .collect();
     let mean = errors.iter().sum::<f64>() / errors.len().max(1) as f64;
-    println!(
+    writeln!(
+        out,
         "reconstruction MPJPE: mean {:.1} mm, median {:.1} mm, worst {:.1} mm",
         mean,
         median(errors.clone()),
         errors.iter().copied().fold(0.0, f64::max)
-    );
+    )?;
     Ok(())
 }

@@ -10,6 +10,7 @@ use icmpg::llm::{GenerateRequest, Generator, LlmError, Proposals};
 use icmpg::mpg::driver::SaveTo;
 use icmpg::mpg::headless::{Outcome, run_to_end};
 use icmpg::mpg::{Event, MpgSettings, Parts, session};
+use std::io::Write;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -50,12 +51,14 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         eprintln!("note: a debug build; run `cargo run --release -- bench mpg` for real figures");
     }
     let config = load_config(global, &Default::default())?;
+    let mut out = std::io::stdout().lock();
     let built = Instant::now();
     let parts = Parts::from_config(&config).context("building the parts")?;
-    println!(
+    writeln!(
+        out,
         "parts built in {:.0} ms",
         built.elapsed().as_secs_f64() * 1e3
-    );
+    )?;
     let timed = Arc::new(Timed {
         inner: parts.generator.clone(),
         spent: Mutex::new(Vec::new()),
@@ -115,34 +118,38 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         }
     }
     step_ms.sort_by(f64::total_cmp);
-    println!(
+    writeln!(
+        out,
         "one step (10 candidates, H = 4), engine time without the generator: median {:.1} ms over {} steps (goal <= 50 ms)",
         median(&step_ms),
         step_ms.len()
-    );
+    )?;
 
     let four = end_to_end(&rt, &parts, FOUR, &settings, args.runs)?;
-    println!(
+    writeln!(
+        out,
         "4-segment offline prompt end to end: median {:.0} ms, {} tokens (goal <= 1000 ms)",
         four.0, four.1
-    );
+    )?;
     let long = [FOUR; 8].join(", then ");
     let many = end_to_end(&rt, &parts, &long, &settings, args.runs)?;
-    println!(
+    writeln!(
+        out,
         "{}-segment offline prompt end to end: median {:.0} ms, {} tokens; {:.2}x the 4-segment time for {:.2}x its tokens (goal <= 9x)",
         many.2,
         many.0,
         many.1,
         many.0 / four.0.max(1e-9),
         many.1 as f64 / four.1.max(1) as f64
-    );
+    )?;
     let calibration = icmpg::mpg::epsilon::Calibration::measure(
         &parts,
         icmpg::library::ActionSet::builtin(),
         settings.horizon,
     );
     use icmpg::mpg::epsilon::Calibration as C;
-    println!(
+    writeln!(
+        out,
         "epsilon {:.2}: library windows against their own phrasings p05 {:.3} (kept {:.0} %), against another action's median {:.3} (kept {:.0} %); the rule gives {:.2}",
         settings.epsilon,
         C::quantile(&calibration.matched, 0.05),
@@ -150,7 +157,7 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         C::quantile(&calibration.mismatched, 0.5),
         100.0 * C::share_at_or_above(&calibration.mismatched, settings.epsilon),
         calibration.epsilon()
-    );
+    )?;
     Ok(())
 }
 

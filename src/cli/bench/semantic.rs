@@ -8,6 +8,7 @@ use icmpg::semantic::train::{TrainingSet, train};
 use icmpg::semantic::{BuiltinScorer, SemanticScorer};
 use icmpg::text::{BuiltinEncoder, TextEncoder};
 use icmpg::tokens::FRAMES_PER_TOKEN;
+use std::io::Write;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -29,13 +30,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let set = TrainingSet::new(&library.clips, text.as_ref());
     let model = train(&set, settings.key_frames);
     let train_s = t.elapsed().as_secs_f64();
-    println!(
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "training: {:.2} s on {} clips, {} descriptions (N_G = {})",
         train_s,
         library.clips.len(),
         set.texts.len(),
         settings.key_frames
-    );
+    )?;
     let scorer = BuiltinScorer::new(text, model, settings.key_frames);
     // A step's candidates: H tokens of decoded motion, cut from the library.
     let frames = settings.horizon * FRAMES_PER_TOKEN;
@@ -60,12 +63,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     runs.sort_by(f64::total_cmp);
     let secs = runs[runs.len() / 2];
     let per_candidate_ms = secs * 1000.0 / n as f64;
-    println!(
+    writeln!(
+        out,
         "scoring: {:.0} candidates/s ({frames} frames each), a step's {} candidates {:.2} ms (budget 5 ms){}",
         n as f64 / secs,
         settings.candidates,
         per_candidate_ms * settings.candidates as f64,
         if sink.is_nan() { " (NaN scores)" } else { "" }
-    );
+    )?;
     Ok(())
 }

@@ -7,6 +7,7 @@ use icmpg::library::actions::ActionSet;
 use icmpg::text::sentence::SentenceEncoder;
 use icmpg::text::{BuiltinEncoder, SemAligner, TextEncoder};
 use icmpg::tokens::Demonstration;
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -70,14 +71,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     });
     let words: usize = pool.iter().map(|s| s.split_whitespace().count()).sum();
-    println!(
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "builtin encoder ({}, dim {}): {:.0} sentences/s (median of {} runs of {n}; {:.1} words a sentence)",
         encoder.name(),
         encoder.dim(),
         n as f64 / secs,
         args.runs,
         words as f64 / pool.len() as f64
-    );
+    )?;
     let demos: Vec<Demonstration> = pool
         .iter()
         .map(|t| Demonstration {
@@ -94,20 +97,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sink += aligner.retrieve_scored(&pool[(i * 7) % pool.len()], 8)[0].1;
         }
     });
-    println!(
+    writeln!(
+        out,
         "SemAligner top-8 over {} texts: {:.1} us a query (median of {} runs)",
         aligner.len(),
         secs / queries as f64 * 1e6,
         args.runs
-    );
+    )?;
     let model = args.model.clone().or_else(|| {
         icmpg::text::default_model_dir().filter(|d| d.join("model.safetensors").is_file())
     });
     match model {
-        Some(dir) => sentence_model(&dir, &pool, &args, &mut sink)?,
-        None => println!(
+        Some(dir) => sentence_model(&mut out, &dir, &pool, &args, &mut sink)?,
+        None => writeln!(
+            out,
             "sentence model: not installed, skipped (`icmpg models install minilm --from PATH`)"
-        ),
+        )?,
     }
     // Keeps the optimiser from dropping the work.
     std::hint::black_box(sink);
@@ -117,6 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// One sentence at a time through the forward pass (nothing remembered),
 /// then a batch over both cores, then the same texts again from memory.
 fn sentence_model(
+    out: &mut impl Write,
     dir: &std::path::Path,
     pool: &[String],
     args: &Args,
@@ -134,13 +140,14 @@ fn sentence_model(
             *sink += encoder.try_encode(text).map_or(0.0, |v| v[0]);
         }
     });
-    println!(
+    writeln!(
+        out,
         "sentence model ({}, dim {}, loaded in {:.2} s): {:.0} sentences/s one at a time (median of {runs} runs of {n})",
         encoder.name(),
         encoder.dim(),
         load,
         n as f64 / secs
-    );
+    )?;
     let t = Instant::now();
     *sink += encoder
         .encode_batch(&texts)
@@ -157,11 +164,12 @@ fn sentence_model(
             .map(|v| v[0])
             .sum::<f32>();
     });
-    println!(
+    writeln!(
+        out,
         "sentence model batch of {n}: {:.0} sentences/s across {} threads; again from memory: {:.0} sentences/s",
         n as f64 / batch,
         rayon::current_num_threads(),
         n as f64 / remembered
-    );
+    )?;
     Ok(())
 }

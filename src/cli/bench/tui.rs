@@ -12,6 +12,7 @@ use icmpg::tui::view::{ViewContext, draw};
 use icmpg::tui::{Action, Keymap, State, Theme, update};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use std::io::Write;
 use std::process::Command;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -33,7 +34,8 @@ pub struct Args {
 const STEPS_BEFORE_TIMING: usize = 3;
 
 pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
-    first_frame(global, args.launches)?;
+    let mut out = std::io::stdout().lock();
+    first_frame(&mut out, global, args.launches)?;
     let config = &Config::load(global.config.as_deref()).context("loading the settings")?;
     let parts = Arc::new(Parts::from_config(config).context("loading the parts")?);
     let names = parts.backends();
@@ -114,18 +116,20 @@ pub fn run(global: &GlobalArgs, args: Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|s| s.candidates.iter().flatten().count())
         .unwrap_or(0);
-    println!(
+    writeln!(
+        out,
         "tui: one 160x48 frame mid-run, physics overlay on ({} segments, {} steps chosen, {simulated} with their simulation, {scored} candidates scored in the step shown)",
         state.segments.len(),
         state.rewards.len()
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  median {:.3} ms, p90 {:.3} ms, max {:.3} ms over {} frames (goal: at most 2 ms)",
         at(0.5),
         at(0.9),
         at(1.0),
         times.len()
-    );
+    )?;
     Ok(())
 }
 
@@ -134,7 +138,11 @@ const FIRST_FRAME_TEXT: &str = "Type what the body should do";
 
 /// Launches the binary in a detached 160x48 tmux pane `launches` times and
 /// times each from `new-session` to the first frame on the pane.
-fn first_frame(global: &GlobalArgs, launches: usize) -> anyhow::Result<()> {
+fn first_frame(
+    stdout: &mut impl Write,
+    global: &GlobalArgs,
+    launches: usize,
+) -> anyhow::Result<()> {
     if launches == 0 {
         return Ok(());
     }
@@ -143,7 +151,10 @@ fn first_frame(global: &GlobalArgs, launches: usize) -> anyhow::Result<()> {
         .output()
         .is_ok_and(|o| o.status.success());
     if !tmux_works {
-        println!("tui: time to first frame not measured: tmux is not installed");
+        writeln!(
+            stdout,
+            "tui: time to first frame not measured: tmux is not installed"
+        )?;
         return Ok(());
     }
     let exe = std::env::current_exe().context("finding this binary")?;
@@ -199,11 +210,12 @@ fn first_frame(global: &GlobalArgs, launches: usize) -> anyhow::Result<()> {
         times.push(shown.as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);
-    println!(
+    writeln!(
+        stdout,
         "tui: time to first frame in a 160x48 tmux pane: median {:.1} ms, max {:.1} ms over {} launches (goal: at most 150 ms)",
         times[times.len() / 2],
         times[times.len() - 1],
         times.len()
-    );
+    )?;
     Ok(())
 }
