@@ -5,7 +5,7 @@ use super::features::{RootRelative, TokenFrame, WINDOW_DIM, read_window, write_w
 use super::foot_lock::{PlantedFeet, lock_feet};
 use super::kmeans::{kmeans, nearest};
 use super::{CodebookSettings, FRAMES_PER_TOKEN, Token};
-use crate::motion::{Motion, Pose, Skeleton, TOOL_FPS};
+use crate::motion::{FOOT_JOINTS, Motion, Pose, Skeleton, TOOL_FPS, global_transforms};
 use glam::{Quat, Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -19,6 +19,11 @@ const MAX_ROOT_ACCELERATION: f32 = 5.0;
 /// m/s (a brisk stand-up): a crouch followed by a walking token would
 /// otherwise rise 0.4 m in the blend's four frames.
 const MAX_JOIN_RISE_SPEED: f32 = 1.0;
+
+/// A token's frame stands on the floor when a foot joint is within this of
+/// its sole level, m (Phys-Err's contact height): only then can the legs
+/// push the pelvis up or down.
+const STANCE_HEIGHT: f32 = 0.025;
 
 /// A trained codebook of motion tokens.
 #[derive(Debug, Clone, PartialEq)]
@@ -215,7 +220,7 @@ impl Codebook {
     /// Appends one token's frames. The token is extrapolated one frame back
     /// (to where it would have come from); the offset between that and the
     /// frame decoded last fades out over `blend_frames` (a large height
-    /// offset more slowly). The join so keeps its speed instead of pausing
+    /// offset more slowly, and only in frames where a foot is down). The join so keeps its speed instead of pausing
     /// and does not pop (rotations, height). The root path is integrated
     /// from the token's velocities and turning rates; at a join the
     /// velocity moves from the one decoded last no faster than a body can
@@ -260,6 +265,23 @@ impl Codebook {
         let height_fade = offset.as_ref().map_or(1.0, |(_, height)| {
             pose_fade.min(MAX_JOIN_RISE_SPEED / TOOL_FPS / height.abs().max(1e-6))
         });
+        // In the air nothing pushes the pelvis, so there the height offset
+        // changes at one rate, which keeps the token's own arc falling at g:
+        // it is gone by the frame the token lands on (no faster than on the
+        // floor), or held when the token stays in the air and carried on into
+        // the next join. Faded over the first frames as on the floor, the
+        // offset stopped changing in mid-air and a run's flight hovered.
+        let skeleton = Skeleton::smpl22();
+        let soles = skeleton.sole_heights();
+        let grounded: [bool; FRAMES_PER_TOKEN] = std::array::from_fn(|i| {
+            let (at, _) =
+                global_transforms(skeleton, Vec3::new(0.0, clip[i].height, 0.0), &clip[i].pose);
+            FOOT_JOINTS
+                .iter()
+                .any(|&j| at[j].y - soles[j] < STANCE_HEIGHT)
+        });
+        let faded = 1.0 / height_fade;
+        let mut progress = 0.0f32;
         let mut frame = TokenFrame {
             pose: clip[0].pose,
             height: 0.0,
@@ -277,7 +299,17 @@ impl Codebook {
                         *q = (Quat::IDENTITY.slerp(*off, w) * *q).normalize();
                     }
                 }
-                frame.height += height_offset * (1.0 - (i + 1) as f32 * height_fade).max(0.0);
+                progress += if grounded[i] {
+                    1.0
+                } else {
+                    match (i..FRAMES_PER_TOKEN).find(|&k| grounded[k]) {
+                        Some(landing) => {
+                            ((faded - progress) / (landing - i + 1) as f32).clamp(0.0, 1.0)
+                        }
+                        None => 0.0,
+                    }
+                };
+                frame.height += height_offset * (1.0 - progress * height_fade).max(0.0);
             }
             let mut pose = frame.pose;
             pose[0] = Quat::from_rotation_y(state.heading) * pose[0];
@@ -536,6 +568,55 @@ mod tests {
         assert!(rise <= MAX_JOIN_RISE_SPEED + 0.1, "{rise} m/s");
         let end = m.root[m.len() - 1].y;
         assert!((end - set[11].root[0].y).abs() < 0.01, "stood up: {end}");
+    }
+
+    #[test]
+    fn a_join_into_a_flight_keeps_the_pelvis_falling_at_g() {
+        const G: f32 = 9.81;
+        let fall = |i: usize| 0.5 * G * (i as f32 / TOOL_FPS).powi(2);
+        let standing = Motion::standing(FRAMES_PER_TOKEN);
+        let stand = standing.root[0].y;
+        // In the air all through: thrown up at 1 m/s from 15 cm up.
+        let mut flight = Motion::standing(FRAMES_PER_TOKEN);
+        for (i, root) in flight.root.iter_mut().enumerate() {
+            root.y += 0.15 + i as f32 / TOOL_FPS - fall(i);
+        }
+        // Falling from 14 cm up onto the floor at frame 5, then standing.
+        let mut landing = Motion::standing(FRAMES_PER_TOKEN);
+        for (i, root) in landing.root.iter_mut().enumerate().take(5) {
+            root.y += fall(5) - fall(i);
+        }
+        let set = [standing.clone(), flight.clone(), landing.clone()];
+        let book = Codebook::train(&set, &small_settings());
+        let token = |m: &Motion| book.encode(m)[0];
+        let accel = |h: &[f32], i: usize| (h[i + 1] - 2.0 * h[i] + h[i - 1]) * TOOL_FPS * TOOL_FPS;
+        let start = FRAMES_PER_TOKEN;
+        for (into, airborne) in [
+            (&flight, start + 1..2 * start - 1),
+            (&landing, start + 1..start + 5),
+        ] {
+            let m = book.decode(&[token(&standing), token(into)]);
+            let height: Vec<f32> = m.root.iter().map(|r| r.y).collect();
+            // The join blends away from standing, 12-14 cm below the
+            // token's arc, and inside the flight the pelvis falls at g.
+            assert!((height[start] - into.root[0].y).abs() > 0.1);
+            for i in airborne {
+                assert!(
+                    (accel(&height, i) + G).abs() < 0.5,
+                    "frame {i}: {} m/s^2",
+                    accel(&height, i)
+                );
+            }
+        }
+        // Landing, the offset is gone: the pelvis stands at its height.
+        let m = book.decode(&[token(&standing), token(&landing)]);
+        for i in start + 5..2 * start {
+            assert!(
+                (m.root[i].y - stand).abs() < 0.002,
+                "frame {i}: {}",
+                m.root[i].y
+            );
+        }
     }
 
     #[test]
