@@ -10,7 +10,8 @@
 //! before any that fell) and the segment is flagged. When every attempt fell,
 //! the loop first backs off: it drops the step before and chooses it again
 //! from other candidates (a step backs off once; falling again, the step
-//! before it backs off in its place).
+//! before it backs off in its place). The open loop, the ablation without
+//! this feedback, keeps its one proposal a step as it came.
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

@@ -379,12 +379,20 @@ impl Machine {
     /// step before when every attempt fell, or else keep the best choice seen
     /// (flagging the segment), or fail when there is none.
     pub(super) fn retrigger_or_fail(&mut self, reason: String, out: &mut Vec<Effect>) {
-        let limit = self.session.settings.max_retriggers;
+        let settings = &self.session.settings;
+        // The open loop is the ablation without the loop's feedback: what it
+        // proposed first is kept, fallen or not.
+        let limit = if settings.open_loop {
+            0
+        } else {
+            settings.max_retriggers
+        };
+        let open_loop = settings.open_loop;
         let every_attempt_fell = self
             .work
             .as_ref()
             .is_some_and(|w| w.attempt >= limit && w.best.as_ref().is_some_and(|b| b.fell));
-        if every_attempt_fell && self.back_off(out) {
+        if every_attempt_fell && !open_loop && self.back_off(out) {
             return;
         }
         let Some(work) = self.work.as_mut() else {

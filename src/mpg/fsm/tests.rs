@@ -319,6 +319,27 @@ fn open_loop_takes_one_candidate_and_never_retriggers() {
     assert_eq!(w.count(|e| matches!(e, Event::Retriggered { .. })), 0);
     assert!(!m.session().segments[0].flagged);
     assert_eq!(m.session().segments[0].token_count(), 8);
+
+    // Nor when its bodies fall: no re-trigger, no back-off, the fall is kept.
+    let mut m = Machine::new(session(
+        "sprint then walk",
+        MpgSettings::default().open_loop(),
+    ));
+    let mut w = World::new(vec![seg("he sprints", 32), seg("he walks", 32)]);
+    w.roll = Box::new(|before, _| {
+        Ok(RollOutcome {
+            r_phy: 0.5,
+            fell: !before.is_empty(),
+            prop: None,
+        })
+    });
+    w.run(&mut m, Input::Start);
+    assert!(m.is_finished());
+    assert_eq!(w.requests.len(), 2);
+    assert_eq!(w.count(|e| matches!(e, Event::Retriggered { .. })), 0);
+    assert_eq!(w.count(backed_off), 0);
+    assert!(m.session().segments[1].steps[0].fell);
+    assert!(!m.session().summary().success);
 }
 
 #[test]
