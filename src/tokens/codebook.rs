@@ -32,6 +32,9 @@ pub struct Codebook {
     centroids: Vec<f32>,
     /// The same entries in token form; decoding plays these.
     clips: Vec<[TokenFrame; FRAMES_PER_TOKEN]>,
+    /// Which frames of each entry stand on the floor (a foot joint within
+    /// `STANCE_HEIGHT` of its sole level), for the joins' height blend.
+    grounded: Vec<[bool; FRAMES_PER_TOKEN]>,
     /// Frames at the start of a token blended from the end of the one before.
     blend_frames: usize,
     /// Whether decoding pins planted feet (see `foot_lock`).
@@ -138,13 +141,15 @@ impl Codebook {
 
     /// A codebook from stored centroids (the cache).
     pub(crate) fn from_centroids(centroids: Vec<f32>, blend_frames: usize) -> Codebook {
-        let clips = centroids
+        let clips: Vec<[TokenFrame; FRAMES_PER_TOKEN]> = centroids
             .chunks_exact(WINDOW_DIM)
             .map(read_window)
             .collect();
+        let grounded = clips.iter().map(stands).collect();
         Codebook {
             centroids,
             clips,
+            grounded,
             blend_frames: blend_frames.min(FRAMES_PER_TOKEN),
             foot_lock: false,
         }
@@ -208,8 +213,12 @@ impl Codebook {
             rotations: Vec::with_capacity(tokens.len() * FRAMES_PER_TOKEN),
         };
         let mut state = state.clone();
-        for clip in tokens.iter().filter_map(|&t| self.clips.get(t as usize)) {
-            self.play(clip, &mut state, &mut out);
+        let entries = tokens.iter().filter_map(|&t| {
+            let t = t as usize;
+            self.clips.get(t).zip(self.grounded.get(t))
+        });
+        for (clip, grounded) in entries {
+            self.play(clip, grounded, &mut state, &mut out);
         }
         if self.foot_lock {
             lock_feet(&mut out, &mut state.feet);
@@ -220,8 +229,9 @@ impl Codebook {
     /// Appends one token's frames. The token is extrapolated one frame back
     /// (to where it would have come from); the offset between that and the
     /// frame decoded last fades out over `blend_frames` (a large height
-    /// offset more slowly, and only in frames where a foot is down). The join so keeps its speed instead of pausing
-    /// and does not pop (rotations, height). The root path is integrated
+    /// offset more slowly, and in the air at one rate that lets the token's
+    /// arc fall at g). The join so keeps its speed instead of pausing and
+    /// does not pop (rotations, height). The root path is integrated
     /// from the token's velocities and turning rates; at a join the
     /// velocity moves from the one decoded last no faster than a body can
     /// change it, so standing into a sprint speeds up over a few tokens
@@ -229,6 +239,7 @@ impl Codebook {
     fn play(
         &self,
         clip: &[TokenFrame; FRAMES_PER_TOKEN],
+        grounded: &[bool; FRAMES_PER_TOKEN],
         state: &mut DecodeState,
         out: &mut Motion,
     ) {
@@ -271,15 +282,6 @@ impl Codebook {
         // floor), or held when the token stays in the air and carried on into
         // the next join. Faded over the first frames as on the floor, the
         // offset stopped changing in mid-air and a run's flight hovered.
-        let skeleton = Skeleton::smpl22();
-        let soles = skeleton.sole_heights();
-        let grounded: [bool; FRAMES_PER_TOKEN] = std::array::from_fn(|i| {
-            let (at, _) =
-                global_transforms(skeleton, Vec3::new(0.0, clip[i].height, 0.0), &clip[i].pose);
-            FOOT_JOINTS
-                .iter()
-                .any(|&j| at[j].y - soles[j] < STANCE_HEIGHT)
-        });
         let faded = 1.0 / height_fade;
         let mut progress = 0.0f32;
         let mut frame = TokenFrame {
@@ -333,6 +335,19 @@ impl Codebook {
         let decoded = self.decode(&self.encode(motion));
         local_mpjpe(motion, &decoded)
     }
+}
+
+/// Which frames of a codebook entry stand on the floor.
+fn stands(clip: &[TokenFrame; FRAMES_PER_TOKEN]) -> [bool; FRAMES_PER_TOKEN] {
+    let skeleton = Skeleton::smpl22();
+    let soles = skeleton.sole_heights();
+    std::array::from_fn(|i| {
+        let (at, _) =
+            global_transforms(skeleton, Vec3::new(0.0, clip[i].height, 0.0), &clip[i].pose);
+        FOOT_JOINTS
+            .iter()
+            .any(|&j| at[j].y - soles[j] < STANCE_HEIGHT)
+    })
 }
 
 /// The share of the base's own windows an added window must reconstruct

@@ -73,9 +73,9 @@ struct StepWork {
     props: Vec<Option<Prop>>,
     top: Vec<usize>,
     best: Option<Choice>,
-    /// Token sequences not to choose again: the step's earlier choice, when
-    /// the loop backed off from the step after it.
-    excluded: Vec<Vec<Token>>,
+    /// The tokens not to choose again: the step's earlier choice, when the
+    /// loop backed off from the step after it.
+    excluded: Option<Vec<Token>>,
     /// A candidate whose rollout was rejected, kept in case no attempt has
     /// any other: the motion goes on unsimulated rather than stopping.
     fallback: Option<Choice>,

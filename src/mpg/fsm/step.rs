@@ -99,14 +99,14 @@ impl Machine {
             state.status = SegmentStatus::Running;
         }
         let step = state.steps.len();
-        let excluded: Vec<Vec<Token>> = self.redo.take().into_iter().collect();
+        let excluded = self.redo.take();
         self.work = Some(StepWork {
             segment,
             step,
             attempt: 0,
             // A step chosen again after a back-off draws other streams than
             // the first time it was generated.
-            draws: if excluded.is_empty() { 0 } else { REDO_DRAWS },
+            draws: if excluded.is_some() { REDO_DRAWS } else { 0 },
             roll: 0,
             candidates: Vec::new(),
             fell: Vec::new(),
@@ -182,7 +182,7 @@ impl Machine {
         }
         let horizon = self.horizon(segment);
         let wanted = self.session.settings.effective_candidates();
-        let excluded = self.work.as_ref().map(|w| &w.excluded);
+        let excluded = self.work.as_ref().and_then(|w| w.excluded.as_ref());
         let candidates: Vec<Vec<Token>> = proposed
             .candidates
             .into_iter()
@@ -190,7 +190,7 @@ impl Machine {
                 c.truncate(horizon);
                 c
             })
-            .filter(|c| !c.is_empty() && excluded.is_none_or(|x| !x.contains(c)))
+            .filter(|c| !c.is_empty() && excluded != Some(c))
             .take(wanted)
             .collect();
         if candidates.is_empty() {
@@ -382,17 +382,18 @@ impl Machine {
         let settings = &self.session.settings;
         // The open loop is the ablation without the loop's feedback: what it
         // proposed first is kept, fallen or not.
-        let limit = if settings.open_loop {
+        let open_loop = settings.open_loop;
+        let limit = if open_loop {
             0
         } else {
             settings.max_retriggers
         };
-        let open_loop = settings.open_loop;
-        let every_attempt_fell = self
-            .work
-            .as_ref()
-            .is_some_and(|w| w.attempt >= limit && w.best.as_ref().is_some_and(|b| b.fell));
-        if every_attempt_fell && !open_loop && self.back_off(out) {
+        let every_attempt_fell = !open_loop
+            && self
+                .work
+                .as_ref()
+                .is_some_and(|w| w.attempt >= limit && w.best.as_ref().is_some_and(|b| b.fell));
+        if every_attempt_fell && self.back_off(out) {
             return;
         }
         let Some(work) = self.work.as_mut() else {
