@@ -362,13 +362,8 @@ impl Machine {
         }) {
             work.best = Some(choice.clone());
         }
-        if choice.fell {
-            self.retrigger_or_fail("every candidate's body fell".into(), out);
-        } else if below_epsilon {
-            let reason = format!(
-                "R_sem {:.3} is below epsilon {:.3}",
-                choice.candidate.r_sem, self.session.settings.epsilon
-            );
+        if choice.fell || below_epsilon {
+            let reason = shortfall(&choice, self.session.settings.epsilon);
             self.retrigger_or_fail(reason, out);
         } else {
             self.commit(choice, false, out);
@@ -383,6 +378,7 @@ impl Machine {
         // The open loop is the ablation without the loop's feedback: what it
         // proposed first is kept, fallen or not.
         let open_loop = settings.open_loop;
+        let epsilon = settings.epsilon;
         let limit = if open_loop {
             0
         } else {
@@ -412,11 +408,13 @@ impl Machine {
             );
             self.request_candidates(out);
         } else if let Some(best) = work.best.clone() {
+            // What the kept choice falls short in, not what the last attempt did.
             let flag = format!(
-                "segment {} step {}: kept the best of {} attempts ({reason})",
+                "segment {} step {}: kept the best of {} attempts ({})",
                 work.segment + 1,
                 work.step + 1,
-                work.attempt + 1
+                work.attempt + 1,
+                shortfall(&best, epsilon)
             );
             Self::emit(out, Event::Warning(flag));
             self.commit(best, true, out);
@@ -582,5 +580,17 @@ impl Machine {
             }
             d.prop = Some(prop);
         }
+    }
+}
+
+/// Why `choice` is not committed unflagged: its body fell, or its R_sem is
+/// below `epsilon`. R_sem is rounded down, so that a value just under
+/// epsilon never reads as equal to it ("0.050 is below 0.050").
+fn shortfall(choice: &Choice, epsilon: f32) -> String {
+    if choice.fell {
+        "every candidate's body fell".into()
+    } else {
+        let shown = (choice.candidate.r_sem * 1000.0).floor() / 1000.0;
+        format!("R_sem {shown:.3} is below epsilon {epsilon:.3}")
     }
 }

@@ -186,6 +186,16 @@ impl World {
     fn count(&self, f: impl Fn(&Event) -> bool) -> usize {
         self.events().into_iter().filter(|e| f(e)).count()
     }
+
+    fn warnings(&self) -> Vec<&String> {
+        self.events()
+            .into_iter()
+            .filter_map(|e| match e {
+                Event::Warning(m) => Some(m),
+                _ => None,
+            })
+            .collect()
+    }
 }
 
 #[test]
@@ -293,6 +303,32 @@ fn low_r_sem_retriggers_and_gives_up_after_three_keeping_the_best_flagged() {
     // The committed rollout is the best attempt's, not the last one's.
     assert_eq!(w.chain, s.tokens());
     assert!(m.is_finished());
+    // And the flag names what the kept attempt fell short in.
+    let flags = w.warnings();
+    assert_eq!(flags.len(), 1, "{flags:?}");
+    assert!(
+        flags[0].contains("kept the best of 4 attempts (R_sem 0.100 is below epsilon 0.400)"),
+        "{}",
+        flags[0]
+    );
+}
+
+#[test]
+fn an_r_sem_just_under_epsilon_never_reads_as_equal_to_it() {
+    let settings = MpgSettings {
+        epsilon: 0.05,
+        ..MpgSettings::default()
+    };
+    let mut m = Machine::new(session("kick", settings));
+    let mut w = World::new(vec![seg("he kicks", 32)]);
+    w.sem = Box::new(|_| 0.0498);
+    w.run(&mut m, Input::Start);
+    let below = |e: &Event| match e {
+        Event::Retriggered { reason, .. } => reason.contains("R_sem 0.049 is below epsilon 0.050"),
+        Event::Warning(m) => m.contains("(R_sem 0.049 is below epsilon 0.050)"),
+        _ => false,
+    };
+    assert_eq!(w.count(below), 4, "3 re-triggers and the flag");
 }
 
 #[test]
@@ -458,14 +494,7 @@ fn falling_again_after_a_back_off_backs_off_one_step_further() {
     assert_eq!(s.segments[1].tokens(), vec![9; 4]);
     assert!(s.summary().success);
     assert_eq!(w.chain, s.tokens());
-    let warnings: Vec<&String> = w
-        .events()
-        .into_iter()
-        .filter_map(|e| match e {
-            Event::Warning(m) => Some(m),
-            _ => None,
-        })
-        .collect();
+    let warnings = w.warnings();
     assert_eq!(warnings.len(), 2, "{warnings:?}");
     assert!(warnings[0].contains("choosing segment 1 step 2 again"));
     assert!(warnings[1].contains("choosing segment 1 step 1 again"));
