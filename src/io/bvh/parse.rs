@@ -60,13 +60,13 @@ impl<'a> Words<'a> {
         if w.eq_ignore_ascii_case(keyword) {
             Ok(())
         } else {
-            Err(self.error(format!("expected `{keyword}`, found `{w}`")))
+            Err(self.error(format!("expected `{keyword}`, found `{}`", shown(w))))
         }
     }
 
     fn number(&mut self, what: &str) -> Result<f32, BvhError> {
         let w = self.expect_word(what)?;
-        parse_number(w).ok_or_else(|| self.error(format!("{what}: `{w}` is not a number")))
+        parse_number(w).ok_or_else(|| self.error(format!("{what}: `{}` is not a number", shown(w))))
     }
 
     fn vec3(&mut self, what: &str) -> Result<Vec3, BvhError> {
@@ -76,6 +76,24 @@ impl<'a> Words<'a> {
             self.number(what)?,
         ))
     }
+}
+
+/// The most characters of one word of the file an error message shows.
+const WORD_SHOWN: usize = 32;
+
+/// A word of the file as an error message shows it: cut at `WORD_SHOWN`
+/// characters and its control characters escaped, so that a binary file
+/// given by mistake neither floods nor garbles the terminal.
+fn shown(word: &str) -> String {
+    let mut out: String = word
+        .chars()
+        .take(WORD_SHOWN)
+        .flat_map(char::escape_debug)
+        .collect();
+    if word.chars().nth(WORD_SHOWN).is_some() {
+        out.push('…');
+    }
+    out
 }
 
 fn parse_number(w: &str) -> Option<f32> {
@@ -132,15 +150,19 @@ pub fn parse_clip(text: &str, source_name: &str) -> Result<BvhClip, BvhError> {
                 w.expect("CHANNELS")?;
                 let n = w.number("the channel count")?;
                 if !(n == 0.0 || n == 3.0 || n == 6.0) {
-                    return Err(
-                        w.error(format!("joint {name} has {n} channels; 0, 3 or 6 expected"))
-                    );
+                    return Err(w.error(format!(
+                        "joint {} has {n} channels; 0, 3 or 6 expected",
+                        shown(&name)
+                    )));
                 }
                 let mut channels = Vec::with_capacity(n as usize);
                 for _ in 0..n as usize {
                     let c = w.expect_word("a channel name")?;
                     channels.push(parse_channel(c).ok_or_else(|| {
-                        w.error(format!("`{c}` is not a channel (Xposition ... Zrotation)"))
+                        w.error(format!(
+                            "`{}` is not a channel (Xposition ... Zrotation)",
+                            shown(c)
+                        ))
                     })?);
                 }
                 joints.push(BvhJoint {
@@ -178,7 +200,7 @@ pub fn parse_clip(text: &str, source_name: &str) -> Result<BvhClip, BvhError> {
                 }
                 break;
             }
-            other => return Err(w.error(format!("unexpected `{other}` in the hierarchy"))),
+            other => return Err(w.error(format!("unexpected `{}` in the hierarchy", shown(other)))),
         }
     }
     if joints.is_empty() {
@@ -295,5 +317,24 @@ mod tests {
         let unclosed = TINY.replace("\t}\r\n}\r\nMOTION", "\t}\r\nMOTION");
         let err = parse_clip(&unclosed, "walk.bvh").unwrap_err().to_string();
         assert!(err.contains("MOTION before 1 joint"), "{err}");
+    }
+
+    #[test]
+    fn a_binary_file_is_named_in_a_short_and_printable_message() {
+        let mut binary = String::from("\u{1b}[2J\u{7}");
+        binary.push_str(&"\u{fffd}".repeat(5000));
+        let err = parse_clip(&binary, "clip.bvh").unwrap_err().to_string();
+        assert!(
+            err.starts_with("clip.bvh:1: expected `HIERARCHY`, found `"),
+            "{err}"
+        );
+        assert!(!err.chars().any(char::is_control), "{err:?}");
+        assert!(err.contains("\\u{1b}[2J"), "{err}");
+        assert!(err.ends_with("…`"), "{err}");
+        assert!(
+            err.chars().count() < 120,
+            "{} characters",
+            err.chars().count()
+        );
     }
 }
