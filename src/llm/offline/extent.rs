@@ -127,20 +127,99 @@ pub fn extent(clause: &str) -> Extent {
             _ => {}
         }
         let Some(n) = number(word) else { continue };
-        let n = if word == "half" { 0 } else { n };
-        match next {
+        if word == "half" {
+            if next == "a" {
+                out.seconds = Some(0.5);
+            }
+            continue;
+        }
+        // The unit may come after a word or two: "three big steps", "a
+        // couple of steps", "two jumping jacks".
+        let Some(unit) = words[i + 1..]
+            .iter()
+            .take(UNIT_REACH)
+            .take_while(|w| number(w).is_none() && !w.chars().all(|c| c.is_ascii_punctuation()))
+            .map(String::as_str)
+            .find(|w| is_unit(w))
+        else {
+            continue;
+        };
+        match unit {
             "times" | "time" => out.count = Some(n.max(1)),
             "steps" | "step" => out.steps = Some(n.max(1)),
-            "of" if matches!(words.get(i + 2).map(String::as_str), Some("steps")) => {
-                out.steps = Some(n.max(1))
-            }
             "seconds" | "second" | "secs" | "sec" | "s" => out.seconds = Some(n as f32),
             "minutes" | "minute" => out.seconds = Some(60.0 * n as f32),
-            "a" if word == "half" => out.seconds = Some(0.5),
-            _ => {}
+            // "do three squats": so many of the action itself.
+            _ => out.count = out.count.or(Some(n.max(1))),
         }
     }
     out
+}
+
+/// How many words after a number its unit may come.
+const UNIT_REACH: usize = 3;
+
+/// Plurals after a number that count something other than the action's
+/// repetitions: body parts, distances, angles and the like.
+const NOT_REPETITIONS: &[&str] = &[
+    "hands",
+    "arms",
+    "legs",
+    "feet",
+    "fingers",
+    "knees",
+    "fists",
+    "shoulders",
+    "hips",
+    "toes",
+    "elbows",
+    "heels",
+    "meters",
+    "metres",
+    "kilometers",
+    "kilometres",
+    "miles",
+    "yards",
+    "inches",
+    "centimeters",
+    "centimetres",
+    "degrees",
+    "hours",
+    "people",
+    "persons",
+    "others",
+    "ways",
+    "sides",
+    "directions",
+    "places",
+    "things",
+    "stairs",
+    "this",
+    "lbs",
+    "kilos",
+    "kg",
+];
+
+/// Whether `word` is what a number before it counts: times, steps, seconds,
+/// minutes, or a plural naming repetitions of the action ("squats", "jacks").
+fn is_unit(word: &str) -> bool {
+    matches!(
+        word,
+        "times"
+            | "time"
+            | "steps"
+            | "step"
+            | "seconds"
+            | "second"
+            | "secs"
+            | "sec"
+            | "s"
+            | "minutes"
+            | "minute"
+    ) || (word.len() > 3
+        && word.ends_with('s')
+        && !word.ends_with("ss")
+        && !NOT_REPETITIONS.contains(&word))
 }
 
 /// A segment's length: a duration wins, then steps, then a count of the
@@ -172,6 +251,8 @@ mod tests {
         assert_eq!(extent("walk for 3 seconds").seconds, Some(3.0));
         assert_eq!(extent("walks 4 steps forward").steps, Some(4));
         assert_eq!(extent("a couple of steps back").steps, Some(2));
+        assert_eq!(extent("take three big steps to the left").steps, Some(3));
+        assert_eq!(extent("wave for half a second").seconds, Some(0.5));
         assert_eq!(segment_frames(60, &extent("walk for 3 seconds")), 88);
         assert_eq!(segment_frames(32, &extent("jump three times")), 96);
         assert_eq!(segment_frames(60, &extent("walk")), 64);
@@ -187,5 +268,28 @@ mod tests {
                 "{text}"
             );
         }
+    }
+
+    #[test]
+    fn a_number_before_a_plural_of_the_action_counts_it() {
+        assert_eq!(extent("do three squats").count, Some(3));
+        assert_eq!(extent("do two jumping jacks").count, Some(2));
+        assert_eq!(extent("5 push-ups").count, Some(5));
+        assert_eq!(extent("throw a few punches").count, Some(3));
+        assert_eq!(extent("spin two full turns").count, Some(2));
+        assert_eq!(segment_frames(70, &extent("do three squats")), 208);
+        // Numbers of body parts, distances and angles count no repetitions.
+        for text in [
+            "wave with two hands",
+            "turn 90 degrees",
+            "walk 10 meters forward",
+            "stand on one leg",
+            "kneel on one knee",
+        ] {
+            assert_eq!(extent(text).count, None, "{text}");
+        }
+        // The first count said wins, and a count is not read past a comma.
+        assert_eq!(extent("jump twice, then two squats").count, Some(2));
+        assert_eq!(extent("three, then squats").count, None);
     }
 }
