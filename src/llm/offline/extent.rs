@@ -139,18 +139,16 @@ pub fn extent(clause: &str) -> Extent {
             .iter()
             .take(UNIT_REACH)
             .take_while(|w| number(w).is_none() && !w.chars().all(|c| c.is_ascii_punctuation()))
-            .map(String::as_str)
-            .find(|w| is_unit(w))
+            .find_map(|w| unit_of(w))
         else {
             continue;
         };
         match unit {
-            "times" | "time" => out.count = Some(n.max(1)),
-            "steps" | "step" => out.steps = Some(n.max(1)),
-            "seconds" | "second" | "secs" | "sec" | "s" => out.seconds = Some(n as f32),
-            "minutes" | "minute" => out.seconds = Some(60.0 * n as f32),
+            Unit::Times => out.count = Some(n.max(1)),
+            Unit::Steps => out.steps = Some(n.max(1)),
+            Unit::Seconds(each) => out.seconds = Some(each * n as f32),
             // "do three squats": so many of the action itself.
-            _ => out.count = out.count.or(Some(n.max(1))),
+            Unit::Repetitions => out.count = out.count.or(Some(n.max(1))),
         }
     }
     out
@@ -200,26 +198,32 @@ const NOT_REPETITIONS: &[&str] = &[
     "kg",
 ];
 
-/// Whether `word` is what a number before it counts: times, steps, seconds,
-/// minutes, or a plural naming repetitions of the action ("squats", "jacks").
-fn is_unit(word: &str) -> bool {
-    matches!(
-        word,
-        "times"
-            | "time"
-            | "steps"
-            | "step"
-            | "seconds"
-            | "second"
-            | "secs"
-            | "sec"
-            | "s"
-            | "minutes"
-            | "minute"
-    ) || (word.len() > 3
-        && word.ends_with('s')
-        && !word.ends_with("ss")
-        && !NOT_REPETITIONS.contains(&word))
+/// What a number counts.
+enum Unit {
+    Times,
+    Steps,
+    /// Seconds, so many seconds each.
+    Seconds(f32),
+    /// A plural naming repetitions of the action ("squats", "jacks").
+    Repetitions,
+}
+
+/// What a number before `word` counts, if `word` names a unit.
+fn unit_of(word: &str) -> Option<Unit> {
+    match word {
+        "times" | "time" => Some(Unit::Times),
+        "steps" | "step" => Some(Unit::Steps),
+        "seconds" | "second" | "secs" | "sec" | "s" => Some(Unit::Seconds(1.0)),
+        "minutes" | "minute" => Some(Unit::Seconds(60.0)),
+        _ if word.len() > 3
+            && word.ends_with('s')
+            && !word.ends_with("ss")
+            && !NOT_REPETITIONS.contains(&word) =>
+        {
+            Some(Unit::Repetitions)
+        }
+        _ => None,
+    }
 }
 
 /// A segment's length: a duration wins, then steps, then a count of the
