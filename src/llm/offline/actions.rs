@@ -380,6 +380,12 @@ const PRONOUNS: [&str; 8] = ["he", "she", "they", "someone", "somebody", "i", "w
 /// Least cosine between a clause and an action's text for the encoder to
 /// call it a match when the words named none.
 const MIN_COSINE: f32 = 0.35;
+/// Least cosine for the closest action to a word nothing knows. The
+/// built-in encoder gives a word outside its lists up to 0.22 with some
+/// action (hash collisions: "proposes" met "cartwheel" at 0.05, "cheers"
+/// at 0.22) and a word it knows 0.5 or more ("vaults" and "jump_forward"
+/// 0.56).
+const MIN_CLOSEST_COSINE: f32 = 0.3;
 
 impl Default for ActionIndex {
     fn default() -> ActionIndex {
@@ -603,6 +609,24 @@ impl ActionIndex {
         })
     }
 
+    /// The word a text names a seat by ("a bench", "the stool"): the last
+    /// that is "chair" or that the lexicon reads as it ("take a seat on the
+    /// stool" sits on a stool).
+    pub fn seat_named(&self, text: &str) -> Option<String> {
+        let lower = text.to_lowercase();
+        let also = &self.reader.lexicon.also;
+        split_words(&lower)
+            .into_iter()
+            .rfind(|w| {
+                let key = self.reader.stem(w);
+                key == "chair"
+                    || also
+                        .get(&key)
+                        .is_some_and(|a| a.iter().any(|x| x == "chair"))
+            })
+            .map(str::to_string)
+    }
+
     /// The misspelt words of a clause with the known words they are read as.
     pub fn respellings(&self, clause: &str) -> Vec<(String, String)> {
         self.reader.respellings(clause)
@@ -682,8 +706,9 @@ impl ActionIndex {
 
     /// For a clause whose verb is a word nothing knows (not an action's
     /// word, not the lexicon's, not a misspelling of either): that word and
-    /// the closest action, by meaning when an encoder is set, else by the
-    /// clause's other words. The verb is the first word of a command
+    /// the closest action, by meaning when an encoder is set and finds one,
+    /// else by the clause's other words; `None` when neither has anything
+    /// to go on ("he proposes": no cartwheel picked by a hash collision). The verb is the first word of a command
     /// ("moonwalk") or the word after its subject ("he slashes with a
     /// sword"); a clause that is no action ("the sky is blue", "slowly")
     /// gives `None`.
@@ -703,12 +728,19 @@ impl ActionIndex {
         if !(commanded || after_subject) || !self.reader.is_unknown(verb) {
             return None;
         }
-        let unknown = verb.to_string();
-        let found = match self.by_meaning(clause) {
-            Some((m, _)) => m,
-            None => self.ranked(clause).into_iter().next()?,
-        };
-        Some((unknown, found))
+        // Without its light verb: "does" alone is one with "he does a
+        // cartwheel", whatever is done.
+        let content: Vec<&str> = words
+            .iter()
+            .copied()
+            .filter(|w| !lexicon.light_verbs.contains(*w))
+            .collect();
+        let found = self
+            .by_meaning(&content.join(" "))
+            .filter(|(_, cosine)| *cosine >= MIN_CLOSEST_COSINE)
+            .map(|(m, _)| m)
+            .or_else(|| self.ranked(clause).into_iter().find(|m| m.score > 0.0))?;
+        Some((verb.to_string(), found))
     }
 
     /// The best action however weak the match (`None` only for an empty
@@ -933,6 +965,28 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_closest_action_needs_a_cosine_above_the_encoders_noise() {
+        use crate::library::actions::ActionSet;
+        let set = ActionSet::builtin();
+        let encoder = Arc::new(crate::text::BuiltinEncoder::new(set));
+        let index = ActionIndex::from_action_set(set).with_closest_encoder(encoder);
+        let closest = |c: &str| index.closest(c).map(|(w, m)| (w, m.name));
+        assert_eq!(
+            closest("he vaults over a fence"),
+            Some(("vaults".to_string(), "jump_forward".to_string()))
+        );
+        for clause in [
+            "proposes",
+            "he meditates",
+            "she curtsies",
+            "he cheers",
+            "he does burpees",
+        ] {
+            assert_eq!(closest(clause), None, "{clause}");
+        }
+    }
+
+    #[test]
     fn an_encoder_matches_by_meaning_where_the_words_name_nothing() {
         use crate::text::{BuiltinEncoder, Lexicon};
         let concepts = Lexicon::from_groups([
@@ -990,5 +1044,9 @@ pub(crate) mod tests {
         assert_eq!(best("a man is waving").as_deref(), Some("wave"));
         assert_eq!(best("he sits").as_deref(), Some("sit_down"));
         assert_eq!(best("the quick brown fox"), None);
+        // Back and forth goes out first; pacing is walking.
+        for clause in ["he walks back and forth", "the person paces back and forth"] {
+            assert_eq!(best(clause).as_deref(), Some("walk_forward"), "{clause}");
+        }
     }
 }

@@ -4,7 +4,7 @@
 //! durations, and keep the body's posture through the plan.
 use super::actions::{ActionIndex, ActionMatch};
 use super::extent::{SEQUENCERS, extent, segment_frames, tokenize};
-use super::repair::{repair, seat};
+use super::repair::{named_seat, repair, seat};
 use crate::llm::{LlmError, Plan, Planner, Prop, PropKind, Segment};
 use async_trait::async_trait;
 
@@ -102,6 +102,10 @@ impl OfflinePlanner {
     /// duration and prop the clause asks for.
     pub fn segment_from(&self, found: &ActionMatch, text: String, clause: &str) -> Segment {
         let extent = extent(clause);
+        let text = match self.actions.seat_named(clause) {
+            Some(seat) => named_seat(&text, &seat),
+            None => text,
+        };
         let mut segment = Segment::new(text, &found.name, segment_frames(found.frames, &extent));
         let d = &mut segment.detail;
         d.side = extent.side.filter(|_| found.sided);
@@ -151,6 +155,9 @@ impl OfflinePlanner {
         }
         let mut segments: Vec<Segment> = Vec::new();
         let mut notes = Vec::new();
+        // Said on the segment before a skipped clause (or the first after
+        // it), so the person sees what the plan left out.
+        let mut skipped = Vec::new();
         for clause in self.clauses(text) {
             if let Some(previous) = segments.last()
                 && self.actions.already_done(&previous.action, &clause)
@@ -174,9 +181,17 @@ impl OfflinePlanner {
                             .push(format!("read \"{typed}\" as \"{read}\""));
                     }
                     notes.push(format!("\"{clause}\" -> {}", segment.action));
+                    segment.detail.warnings.append(&mut skipped);
                     segments.push(segment);
                 }
-                None => notes.push(format!("\"{clause}\" names no action; skipped")),
+                None => {
+                    let warning = format!("\"{clause}\" names no action in the set; skipped");
+                    notes.push(warning.clone());
+                    match segments.last_mut() {
+                        Some(before) => before.detail.warnings.push(warning),
+                        None => skipped.push(warning),
+                    }
+                }
             }
         }
         if segments.is_empty() {
@@ -330,27 +345,91 @@ mod tests {
     fn a_verb_nothing_knows_is_planned_as_the_closest_action_with_a_warning() {
         let p = planner();
         for text in [
-            "he moonwalks, then waves",
-            "moonwalk, then wave",
-            "do an arabesque, then wave",
-            "perform a moonwalk, then wave",
+            "he moonwalks backwards, then waves",
+            "moonwalk backwards, then wave",
+            "perform a moonwalk backwards, then wave",
         ] {
             let plan = p.plan_text(text).unwrap();
             assert_eq!(plan.segments.len(), 2, "{text}: {plan:?}");
+            assert_eq!(plan.segments[0].action, "walk_back", "{text}");
             assert_eq!(plan.segments[1].action, "wave");
             let warning = plan.segments[0].detail.warnings.join(" ");
-            let asked = if text.contains("arabesque") {
-                "arabesque"
-            } else {
-                "moonwalk"
-            };
             assert!(
-                warning.contains(asked) && warning.contains(&plan.segments[0].action),
+                warning.contains("moonwalk") && warning.contains("walk_back"),
                 "{text}: {warning}"
             );
+        }
+        // With nothing else to go on, it is left out and said so: no action
+        // picked at random.
+        for text in ["he moonwalks, then waves", "perform a moonwalk, then wave"] {
+            let plan = p.plan_text(text).unwrap();
+            assert_eq!(plan.segments.len(), 1, "{text}: {plan:?}");
+            let warning = plan.segments[0].detail.warnings.join(" ");
+            assert!(warning.contains("skipped"), "{text}: {warning}");
         }
         // A fragment or a sentence that is no action stays out of the plan.
         let plan = p.plan_text("walk forward, then slowly").unwrap();
         assert_eq!(plan.segments.len(), 1, "{plan:?}");
+    }
+
+    #[test]
+    fn a_skipped_clause_is_said_on_the_segment_beside_it() {
+        let p = OfflinePlanner::new(ActionIndex::from_action_set(ActionSet::builtin()));
+        let plan = p
+            .plan_text("he sits on a chair, crosses his arms, then gets up")
+            .unwrap();
+        let warnings: Vec<&[String]> = plan
+            .segments
+            .iter()
+            .map(|s| s.detail.warnings.as_slice())
+            .collect();
+        assert_eq!(
+            warnings[0],
+            ["\"crosses his arms\" names no action in the set; skipped"],
+            "{plan:?}"
+        );
+        assert!(warnings[1..].iter().all(|w| w.is_empty()), "{plan:?}");
+        // Before any action, it goes on the first.
+        let plan = p.plan_text("the sky is blue, then wave").unwrap();
+        assert_eq!(plan.segments.len(), 1);
+        assert!(
+            plan.segments[0].detail.warnings[0].contains("\"the sky is blue\""),
+            "{plan:?}"
+        );
+    }
+
+    #[test]
+    fn a_seat_keeps_the_name_the_text_gives_it() {
+        let p = OfflinePlanner::new(ActionIndex::from_action_set(ActionSet::builtin()));
+        let texts = |text: &str| -> Vec<String> {
+            let plan = p.plan_text(text).unwrap();
+            plan.segments.iter().map(|s| s.text.clone()).collect()
+        };
+        assert_eq!(
+            texts("a man sits on a bench, then gets up and walks away"),
+            [
+                "he sits down on a bench",
+                "he stands up from the bench",
+                "he walks forward"
+            ]
+        );
+        assert_eq!(
+            texts("take a seat on the stool, wait, get up"),
+            [
+                "he sits down on a stool",
+                "he sits still on the stool",
+                "he stands up from the stool"
+            ]
+        );
+        assert_eq!(
+            texts("she sits in an armchair")[0],
+            "he sits down on an armchair"
+        );
+        // A chair stays a chair; on the floor there is none.
+        assert_eq!(
+            texts("sit on a chair, then stand up"),
+            ["he sits down on a chair", "he stands up from the chair"]
+        );
+        assert!(!texts("sit on the floor")[0].contains("chair"));
     }
 }

@@ -93,6 +93,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
     let moves = Moves { actions };
     let mut posture = Posture::Standing;
     let mut seat_prop = None;
+    let mut seat_word = None;
     let mut out: Vec<Segment> = Vec::with_capacity(plan.segments.len());
     let mut notes = Vec::new();
     for mut segment in std::mem::take(&mut plan.segments) {
@@ -154,6 +155,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
                 inserted.detail.prop = Some(seat());
             }
             seat_prop = sitting_prop(&mut inserted, seat_prop);
+            seat_word = seat_named(&mut inserted, seat_word, actions);
             from = p.end;
             out.push(inserted);
         }
@@ -167,6 +169,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
         segment.detail.start_posture = needs.start;
         segment.detail.end_posture = needs.end;
         seat_prop = sitting_prop(&mut segment, seat_prop);
+        seat_word = seat_named(&mut segment, seat_word, actions);
         posture = needs.end;
         out.push(segment);
     }
@@ -192,6 +195,46 @@ fn sitting_prop(segment: &mut Segment, seat: Option<Prop>) -> Option<Prop> {
     }
     let own = d.prop.filter(|p| p.kind == PropKind::Seat);
     d.end_posture.sits().then_some(own).flatten()
+}
+
+/// Words a segment on a seat with the word the text named that seat by:
+/// after "sits on a bench", standing up is "from the bench", not the set's
+/// "from the chair". Returns the word still in use after it.
+fn seat_named(
+    segment: &mut Segment,
+    word: Option<String>,
+    actions: &ActionIndex,
+) -> Option<String> {
+    let d = &segment.detail;
+    if !d.prop.is_some_and(|p| p.kind == PropKind::Seat) {
+        return None;
+    }
+    let word = actions
+        .seat_named(&segment.text)
+        .filter(|w| w != "chair")
+        .or(word);
+    if let Some(seat) = &word {
+        segment.text = named_seat(&segment.text, seat);
+    }
+    segment.detail.end_posture.sits().then_some(word).flatten()
+}
+
+/// `text` with its chair called `seat` ("a chair" -> "an armchair").
+pub fn named_seat(text: &str, seat: &str) -> String {
+    let mut words: Vec<String> = text.split(' ').map(str::to_string).collect();
+    for i in 0..words.len() {
+        if words[i] != "chair" {
+            continue;
+        }
+        words[i] = seat.to_string();
+        let vowel = seat.starts_with(['a', 'e', 'i', 'o', 'u']);
+        match (i.checked_sub(1).map(|k| words[k].as_str()), vowel) {
+            (Some("a"), true) => words[i - 1] = "an".to_string(),
+            (Some("an"), false) => words[i - 1] = "a".to_string(),
+            _ => {}
+        }
+    }
+    words.join(" ")
 }
 
 #[cfg(test)]
