@@ -10,7 +10,9 @@
 //! After lift-off the pin first catches up with the decoded ankle, rising as
 //! it rises but slower than a skating foot while it is still on the floor (a
 //! foot sliding back to where the decoded leg went is skating too), and the
-//! IK leg fades out over `BLEND_OUT_FRAMES` once it has caught up.
+//! IK leg fades out over `BLEND_OUT_FRAMES` once it has caught up. A foot
+//! left far from the decoded one while the other foot stands steps there:
+//! it lifts clear of the floor and catches up through the air.
 //!
 //! The pass is causal: each frame depends only on frames before it, carried
 //! in `PlantedFeet`, so locking a motion in pieces gives the frames of
@@ -54,6 +56,12 @@ const FLOOR_CATCH_UP_SPEED: f32 = 0.45;
 /// Share of the gap to the decoded ankle a released pin off the floor closes
 /// each frame (a swing foot moves fast; this keeps it from popping).
 const AIR_CATCH_UP: f32 = 0.6;
+/// A released pin farther than this from the decoded ankle steps there
+/// instead of sliding, m.
+const STEP_GAP: f32 = 0.05;
+/// How high a released pin that steps lifts its foot above the floor band:
+/// clear of the floor for the toes too, m.
+const STEP_LIFT: f32 = 0.08;
 /// A released pin this close to the decoded ankle has caught up, m.
 const CAUGHT_UP: f32 = 0.01;
 /// A released pin this far behind the decoded ankle cannot follow it (the
@@ -116,7 +124,8 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
     let dt = 1.0 / motion.fps.max(1.0);
     for (root, pose) in motion.root.iter().zip(motion.rotations.iter_mut()) {
         let (pos, rot) = global_transforms(skel, *root, pose);
-        for (foot, &(hip, knee, ankle, toe)) in feet.feet.iter_mut().zip(&LEGS) {
+        let planted_before = feet.planted();
+        for (k, (foot, &(hip, knee, ankle, toe))) in feet.feet.iter_mut().zip(&LEGS).enumerate() {
             let here = pos[ankle];
             let speed = foot
                 .last_ankle
@@ -171,9 +180,15 @@ pub fn lock_feet(motion: &mut Motion, feet: &mut PlantedFeet) -> Vec<[bool; 2]> 
             } else {
                 foot.released += 1.0;
                 let rise = smoothstep((foot.released / BLEND_IN_FRAMES).min(1.0));
-                let y = floor + (here.y - floor).max(0.0) * rise;
-                let on_floor = y - rest_ankle < FLOOR_BAND || y + toe_drop - rest_toe < FLOOR_BAND;
                 let gap = planar(here - pin);
+                // A foot left far from the decoded one steps there while the
+                // other foot stands: it lifts clear of the floor first, as
+                // sliding that far would skate (and fading the leg out from
+                // there would sweep the foot over the floor).
+                let steps = gap.length() > STEP_GAP && planted_before[1 - k];
+                let step_lift = if steps { STEP_LIFT * rise } else { 0.0 };
+                let y = floor + ((here.y - floor).max(0.0) * rise).max(step_lift);
+                let on_floor = y - rest_ankle < FLOOR_BAND || y + toe_drop - rest_toe < FLOOR_BAND;
                 let step = if on_floor {
                     gap.clamp_length_max(FLOOR_CATCH_UP_SPEED * dt)
                 } else {
@@ -407,6 +422,36 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_foot_left_behind_steps_while_the_other_stands() {
+        // Standing on the left foot, the right leg swings out sideways over
+        // two seconds, its decoded foot moving 28 cm out and 5 cm up: the
+        // pinned foot is left behind until it has drifted too far, then
+        // steps to where the decoded foot is instead of sliding there (the
+        // slide skated 1.07 mm).
+        let mut raw = Motion::standing(60);
+        for (i, pose) in raw.rotations.iter_mut().enumerate() {
+            pose[joint::R_HIP] = Quat::from_rotation_z(-0.006 * i as f32);
+        }
+        let mut locked = raw.clone();
+        let contacts = lock_feet(&mut locked, &mut PlantedFeet::default());
+        let lifted_at = contacts.iter().position(|c| !c[1]);
+        assert!(contacts.iter().all(|c| c[0]), "the left foot stands");
+        let Some(lifted_at) = lifted_at else {
+            panic!("the right foot never lets go");
+        };
+        let soles = Skeleton::smpl22().sole_heights();
+        let toe = foot_path(&locked, joint::R_FOOT);
+        let clearance = toe[lifted_at..]
+            .iter()
+            .map(|p| p.y - soles[joint::R_FOOT])
+            .fold(0.0, f32::max);
+        assert!(clearance > FLOOR_BAND, "the toes rise {clearance} m");
+        let decoded = crate::physics::kinematic_metrics(&raw.joints(), raw.fps).skate;
+        let skate = crate::physics::kinematic_metrics(&locked.joints(), locked.fps).skate;
+        assert!(skate < 0.5, "skate {skate} mm (decoded {decoded} mm)");
     }
 
     #[test]
