@@ -59,8 +59,8 @@ const AIR_CATCH_UP: f32 = 0.6;
 /// A released pin farther than this from the decoded ankle steps there
 /// instead of sliding, m.
 const STEP_GAP: f32 = 0.05;
-/// How high a released pin that steps lifts its foot above the floor band:
-/// clear of the floor for the toes too, m.
+/// How high above its floor height a released pin that steps lifts the
+/// ankle: beyond the floor band, so it catches up as a foot in the air, m.
 const STEP_LIFT: f32 = 0.08;
 /// A released pin this close to the decoded ankle has caught up, m.
 const CAUGHT_UP: f32 = 0.01;

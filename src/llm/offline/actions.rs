@@ -708,10 +708,10 @@ impl ActionIndex {
     /// word, not the lexicon's, not a misspelling of either): that word and
     /// the closest action, by meaning when an encoder is set and finds one,
     /// else by the clause's other words; `None` when neither has anything
-    /// to go on ("he proposes": no cartwheel picked by a hash collision). The verb is the first word of a command
-    /// ("moonwalk") or the word after its subject ("he slashes with a
-    /// sword"); a clause that is no action ("the sky is blue", "slowly")
-    /// gives `None`.
+    /// to go on ("he proposes": no cartwheel picked by a hash collision).
+    /// The verb is the first word of a command ("moonwalk") or the word
+    /// after its subject ("he slashes with a sword"); a clause that is no
+    /// action ("the sky is blue", "slowly") gives `None`.
     pub fn closest(&self, clause: &str) -> Option<(String, ActionMatch)> {
         let lower = clause.to_lowercase().replace('-', "");
         let words = split_words(&lower);

@@ -155,7 +155,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
                 inserted.detail.prop = Some(seat());
             }
             seat_prop = sitting_prop(&mut inserted, seat_prop);
-            seat_word = seat_named(&mut inserted, seat_word, actions);
+            seat_word = carry_seat_name(&mut inserted, seat_word, actions);
             from = p.end;
             out.push(inserted);
         }
@@ -169,7 +169,7 @@ pub fn repair(plan: &mut Plan, actions: &ActionIndex) {
         segment.detail.start_posture = needs.start;
         segment.detail.end_posture = needs.end;
         seat_prop = sitting_prop(&mut segment, seat_prop);
-        seat_word = seat_named(&mut segment, seat_word, actions);
+        seat_word = carry_seat_name(&mut segment, seat_word, actions);
         posture = needs.end;
         out.push(segment);
     }
@@ -200,13 +200,16 @@ fn sitting_prop(segment: &mut Segment, seat: Option<Prop>) -> Option<Prop> {
 /// Words a segment on a seat with the word the text named that seat by:
 /// after "sits on a bench", standing up is "from the bench", not the set's
 /// "from the chair". Returns the word still in use after it.
-fn seat_named(
+fn carry_seat_name(
     segment: &mut Segment,
     word: Option<String>,
     actions: &ActionIndex,
 ) -> Option<String> {
-    let d = &segment.detail;
-    if !d.prop.is_some_and(|p| p.kind == PropKind::Seat) {
+    let on_seat = segment
+        .detail
+        .prop
+        .is_some_and(|p| p.kind == PropKind::Seat);
+    if !on_seat {
         return None;
     }
     let word = actions
